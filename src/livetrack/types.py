@@ -1,0 +1,126 @@
+"""Core value types that flow between pipeline stages.
+
+``Frame`` carries one image with its index and timestamp; ``Detections`` is the
+single type every detector returns (boxes in ``xyxy`` float pixels).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """One video frame.
+
+    Parameters
+    ----------
+    image : np.ndarray
+        ``H x W x 3`` uint8 BGR (OpenCV order) or ``H x W`` uint8 gray.
+    index : int
+        0-based position of the frame in its source.
+    timestamp : float
+        Seconds since the source was opened (or frame index / fps for files).
+    """
+
+    image: np.ndarray
+    index: int
+    timestamp: float = 0.0
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """``(width, height)`` in pixels."""
+        return int(self.image.shape[1]), int(self.image.shape[0])
+
+
+@dataclass(slots=True)
+class Detections:
+    """A set of detected objects in one frame.
+
+    Parameters
+    ----------
+    xyxy : np.ndarray
+        ``(N, 4)`` float32 boxes ``x1, y1, x2, y2`` in pixels.
+    score : np.ndarray
+        ``(N,)`` float32 confidence in ``[0, 1]``.
+    class_id : np.ndarray
+        ``(N,)`` int32 class index (0 for generic moving objects).
+    mask : np.ndarray or None
+        Optional ``(N, H, W)`` bool masks, one per detection.
+
+    Examples
+    --------
+    >>> d = Detections(np.array([[0, 0, 10, 10]]), np.array([0.9]), np.array([0]))
+    >>> len(d), d[d.score > 0.5].xyxy.shape
+    (1, (1, 4))
+    """
+
+    xyxy: np.ndarray
+    score: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    class_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
+    mask: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.xyxy = np.asarray(self.xyxy, dtype=np.float32).reshape(-1, 4)
+        n = len(self.xyxy)
+        self.score = (
+            np.ones(n, np.float32) if np.size(self.score) == 0 and n else np.asarray(self.score, np.float32).reshape(-1)
+        )
+        self.class_id = (
+            np.zeros(n, np.int32) if np.size(self.class_id) == 0 and n else np.asarray(self.class_id, np.int32).reshape(-1)
+        )
+        if len(self.score) != n or len(self.class_id) != n:
+            raise ValueError(
+                f"Detections: {n} boxes but {len(self.score)} scores and {len(self.class_id)} class ids"
+            )
+        if self.mask is not None and len(self.mask) != n:
+            raise ValueError(f"Detections: {n} boxes but {len(self.mask)} masks")
+
+    @classmethod
+    def empty(cls) -> Detections:
+        """No detections."""
+        return cls(np.zeros((0, 4), np.float32), np.zeros(0, np.float32), np.zeros(0, np.int32))
+
+    def __len__(self) -> int:
+        return len(self.xyxy)
+
+    def __getitem__(self, index: int | slice | np.ndarray | list[int]) -> Detections:
+        if isinstance(index, int | np.integer):
+            index = [int(index)]
+        return Detections(
+            self.xyxy[index],
+            self.score[index],
+            self.class_id[index],
+            None if self.mask is None else self.mask[index],
+        )
+
+    @property
+    def area(self) -> np.ndarray:
+        """``(N,)`` box areas in square pixels."""
+        wh = np.clip(self.xyxy[:, 2:] - self.xyxy[:, :2], 0, None)
+        return wh[:, 0] * wh[:, 1]
+
+    @property
+    def xywh(self) -> np.ndarray:
+        """Boxes as ``x, y, w, h`` (top-left corner plus size)."""
+        out = self.xyxy.copy()
+        out[:, 2:] -= out[:, :2]
+        return out
+
+    @staticmethod
+    def concatenate(parts: list[Detections]) -> Detections:
+        """Join several detection sets into one (masks are dropped unless all have them)."""
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return Detections.empty()
+        masks = None
+        if all(p.mask is not None for p in parts):
+            masks = np.concatenate([p.mask for p in parts])
+        return Detections(
+            np.concatenate([p.xyxy for p in parts]),
+            np.concatenate([p.score for p in parts]),
+            np.concatenate([p.class_id for p in parts]),
+            masks,
+        )

@@ -1,0 +1,7 @@
+"""``python -m livetrack`` runs the CLI."""
+
+import sys
+
+from livetrack.cli import main
+
+sys.exit(main())

@@ -1,0 +1,742 @@
+"""Frame sources: one ``open_source(spec)`` for cameras, files, folders, streams and synthetic scenes.
+
+Every source is a :class:`FrameSource`: an iterable, closeable context manager
+of :class:`livetrack.types.Frame` objects holding ``H x W x 3`` uint8 BGR images.
+
+Spec kinds understood by :func:`open_source`:
+
+==============================  ==================================================
+``0``, ``"0"``                  camera index (``cv2.VideoCapture(int)``), live
+``"clip.avi"``                  video file (any container FFmpeg reads)
+``"rtsp://..."``, ``"http://"``  network stream (``rtsp``, ``rtsps``, ``rtmp``,
+                                ``http``, ``https``), live, reconnects when dropped
+``"frames/"``                   folder of images (``.jpg .jpeg .png .bmp .tif
+                                .tiff``), natural sort order; a CDnet sequence
+                                folder holding ``input/`` also works
+``"frames/*.png"``              glob pattern (natural sort order)
+``"still.png"``                 one image (a one-frame sequence)
+``"synth"``, ``"synth:k=v,.."``  :class:`livetrack.synth.SyntheticScene`; keys
+                                are ``SceneConfig`` fields
+==============================  ==================================================
+
+Failure policy
+--------------
+Anything that cannot be opened (missing, empty, corrupt or non-video file, empty
+folder, glob matching nothing, unknown spec, camera or URL that does not answer)
+raises :class:`livetrack.errors.SourceError` from :func:`open_source`, with one
+line naming the input and the fix.  An image inside a folder that cannot be
+decoded raises :class:`SourceError` when it is reached.  A video that decodes
+some frames and then fails yields the good frames, then ends cleanly with
+``source.error`` set to the message (pass ``strict=True`` to raise instead).
+A network stream that drops is reopened with exponential backoff
+(:class:`Backoff`); when that gives up, ``read()`` raises :class:`SourceError`
+naming the URL.  Live readers are in :mod:`livetrack.io.stream`.
+
+This module implements no paper; the reconnection schedule is the classic
+capped exponential backoff (e.g. Jacobson, "Congestion Avoidance and Control",
+SIGCOMM 1988; RFC 6298 section 5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import math
+import os
+import re
+from abc import ABC, abstractmethod
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import cv2
+import numpy as np
+
+from livetrack.errors import ConfigError, SourceError
+from livetrack.types import Frame
+
+#: frame rate reported when a source does not know its own
+DEFAULT_FPS = 25.0
+#: file suffixes read as images in folders (case-insensitive)
+IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff")
+#: URL schemes opened as live network streams
+NETWORK_SCHEMES = ("rtsp", "rtsps", "rtmp", "http", "https")
+
+_SPEC_HELP = (
+    "pass a camera index, a video file, an image folder, a glob such as 'frames/*.png', "
+    "an rtsp:// or http(s):// URL, or 'synth'"
+)
+
+
+def to_bgr(image: np.ndarray) -> np.ndarray:
+    """Return ``image`` as ``H x W x 3`` uint8 BGR.
+
+    Gray (``H x W`` or ``H x W x 1``) is replicated, BGRA drops alpha, 16-bit and
+    float images are scaled to 8 bits.
+
+    Parameters
+    ----------
+    image : np.ndarray
+        An image as OpenCV returns it.
+
+    Returns
+    -------
+    np.ndarray
+        A contiguous ``H x W x 3`` uint8 array (``image`` itself when it already is one).
+    """
+    if image.dtype != np.uint8:
+        if image.dtype == np.uint16:
+            image = (image >> 8).astype(np.uint8)
+        elif np.issubdtype(image.dtype, np.floating):
+            scale = 255.0 if float(np.nanmax(image, initial=0.0)) <= 1.0 else 1.0
+            image = np.clip(np.nan_to_num(image) * scale, 0, 255).astype(np.uint8)
+        else:
+            image = np.clip(image, 0, 255).astype(np.uint8)
+    if image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 1):
+        return cv2.cvtColor(image.reshape(image.shape[:2]), cv2.COLOR_GRAY2BGR)
+    if image.ndim == 3 and image.shape[2] == 4:
+        return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
+    if image.ndim == 3 and image.shape[2] == 3:
+        return np.ascontiguousarray(image)
+    raise ValueError(f"to_bgr: unsupported image shape {image.shape}")
+
+
+def _sane_fps(value: float) -> float | None:
+    """``value`` when it is a plausible frame rate, else ``None``."""
+    return float(value) if math.isfinite(value) and 0.0 < value <= 1000.0 else None
+
+
+@dataclass(frozen=True)
+class Backoff:
+    """Capped exponential backoff for reconnecting a dropped network stream.
+
+    After a drop the reader waits ``initial`` seconds, tries to reopen, and
+    multiplies the wait by ``factor`` (up to ``max_delay``) after each failed try.
+    It gives up when ``timeout`` seconds have passed since the drop or after
+    ``max_attempts`` tries, whichever comes first.
+
+    Parameters
+    ----------
+    initial : float
+        First wait in seconds.
+    max_delay : float
+        Longest wait between two tries, seconds.
+    factor : float
+        Growth of the wait after each failed try.
+    timeout : float or None
+        Give up this many seconds after the drop (``None``: no time limit).
+    max_attempts : int or None
+        Give up after this many failed tries (``None``: no count limit).
+
+    Examples
+    --------
+    >>> Backoff().delays()[:6]
+    [0.5, 1.0, 2.0, 4.0, 8.0, 8.0]
+    """
+
+    initial: float = 0.5
+    max_delay: float = 8.0
+    factor: float = 2.0
+    timeout: float | None = 30.0
+    max_attempts: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.initial < 0 or self.max_delay < self.initial or self.factor < 1.0:
+            raise ValueError(
+                f"Backoff: need 0 <= initial <= max_delay and factor >= 1, got {self}"
+            )
+        if self.timeout is None and self.max_attempts is None:
+            raise ValueError("Backoff: set timeout or max_attempts, otherwise it never gives up")
+
+    def delays(self) -> list[float]:
+        """The planned waits before each try, cut where the limits stop it (without open time)."""
+        out: list[float] = []
+        delay, total = self.initial, 0.0
+        while self.max_attempts is None or len(out) < self.max_attempts:
+            if self.timeout is not None and total >= self.timeout:
+                break
+            step = delay if self.timeout is None else min(delay, self.timeout - total)
+            out.append(step)
+            total += step
+            delay = min(delay * self.factor, self.max_delay)
+        return out
+
+
+class FrameSource(ABC):
+    """A stream of :class:`~livetrack.types.Frame` objects.
+
+    Use it as an iterator (``for frame in source``), call :meth:`read` until it
+    returns ``None``, and close it (or use ``with``).
+
+    Attributes
+    ----------
+    name : str
+        The spec it was opened from.
+    fps : float
+        Frame rate (``25`` when the source does not say).
+    size : tuple of int or None
+        ``(width, height)`` of the frames.
+    frame_count : int or None
+        Number of frames; ``None`` for live sources.  For video files this is
+        the container's figure until the end is reached, then the exact count.
+    is_live : bool
+        ``True`` for cameras and network streams (frames may be dropped).
+    error : str or None
+        Why the source ended early, when it did (see the module notes).
+    """
+
+    name: str
+    fps: float = DEFAULT_FPS
+    size: tuple[int, int] | None = None
+    frame_count: int | None = None
+    is_live: bool = False
+    error: str | None = None
+
+    @abstractmethod
+    def read(self) -> Frame | None:
+        """Return the next frame, or ``None`` at the end (or after :meth:`close`)."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Release the underlying device or file; safe to call twice."""
+
+    def __iter__(self) -> Iterator[Frame]:
+        while True:
+            frame = self.read()
+            if frame is None:
+                return
+            yield frame
+
+    def __enter__(self) -> FrameSource:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(name={self.name!r}, fps={self.fps:g}, size={self.size}, "
+            f"frame_count={self.frame_count}, is_live={self.is_live})"
+        )
+
+
+class VideoFileSource(FrameSource):
+    """Frames of a video file decoded with OpenCV's FFmpeg backend.
+
+    Parameters
+    ----------
+    path : str or Path
+        The video file.
+    loop : bool
+        Start again at the first frame after the last (indices keep growing).
+    fps : float, optional
+        Frame rate to report instead of the container's.
+    strict : bool
+        Raise :class:`SourceError` when decoding stops before the container's
+        frame count, instead of ending with ``error`` set.
+
+    Notes
+    -----
+    Containers often over-count by a frame or two (``lrslibrary_shop.avi``
+    claims 158 and decodes 157), so a stop within ``max(2, 1%)`` of the
+    claimed count is a normal end; a larger shortfall is a truncated or
+    corrupt file: the good frames are yielded, then ``error`` says so.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        loop: bool = False,
+        fps: float | None = None,
+        strict: bool = False,
+        name: str | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.name = str(path) if name is None else name
+        self.loop = loop
+        self.strict = strict
+        self.error = None
+        self._cap: cv2.VideoCapture | None = None
+        self._index = 0
+        self._pass_count = 0
+        self._claimed: int | None = None
+        if not self.path.exists():
+            raise SourceError(f"{self.path}: no such file; check the path")
+        if not self.path.is_file():
+            raise SourceError(f"{self.path}: not a regular file; pass a video file")
+        if self.path.stat().st_size == 0:
+            raise SourceError(
+                f"{self.path}: file is empty (0 bytes); the recording or copy did not finish, "
+                "use a complete file"
+            )
+        self._pending = self._open()
+        self.size = (int(self._pending.shape[1]), int(self._pending.shape[0]))
+        self.frame_count = self._claimed
+        self.fps = fps if fps is not None else (_sane_fps(self._cap.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS)
+
+    def _open(self) -> np.ndarray:
+        """(Re)open the capture and decode its first frame."""
+        cap = cv2.VideoCapture(str(self.path), cv2.CAP_FFMPEG)
+        if not cap.isOpened():
+            cap.release()
+            cap = cv2.VideoCapture(str(self.path))
+        if not cap.isOpened():
+            cap.release()
+            raise SourceError(
+                f"{self.path}: cannot be opened as video (unknown or corrupt container); "
+                "check it is a video file or re-encode it with ffmpeg"
+            )
+        ok, image = cap.read()
+        if not ok or image is None:
+            cap.release()
+            raise SourceError(
+                f"{self.path}: cannot be decoded as video (0 frames read); check the file is a "
+                "complete video or re-encode it with ffmpeg"
+            )
+        claimed = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+        self._claimed = claimed if claimed > 0 else None
+        self._cap = cap
+        return image
+
+    def _end_of_pass(self) -> None:
+        """Record how the pass ended: exact count, and ``error`` when it stopped early."""
+        n, claimed = self._pass_count, self._claimed
+        if claimed is not None and n < claimed - max(2, claimed // 100):
+            msg = (
+                f"{self.path}: decoding stopped after {n} of {claimed} frames; the file is "
+                "truncated or corrupt, re-encode it with ffmpeg to keep the readable part"
+            )
+            self.error = msg
+            if self.strict:
+                self.close()
+                raise SourceError(msg)
+        self.frame_count = n
+
+    def read(self) -> Frame | None:
+        """Next frame, or ``None`` at the end (see the class notes on early ends)."""
+        if self._cap is None:
+            return None
+        if self._pending is not None:
+            image, self._pending = self._pending, None
+        else:
+            ok, image = self._cap.read()
+            if not ok or image is None:
+                self._end_of_pass()
+                if not self.loop:
+                    self.close()
+                    return None
+                self._cap.release()
+                self._cap = None
+                image = self._open()
+                self._pass_count = 0
+        self._pass_count += 1
+        frame = Frame(to_bgr(image), self._index, self._index / self.fps)
+        self._index += 1
+        return frame
+
+    def close(self) -> None:
+        """Release the capture."""
+        if self._cap is not None:
+            self._cap.release()
+            self._cap = None
+        self._pending = None
+
+
+_DIGITS = re.compile(r"(\d+)")
+
+
+def natural_key(path: str | os.PathLike[str]) -> tuple[Any, ...]:
+    """Sort key that orders ``frame2.png`` before ``frame10.png``.
+
+    Examples
+    --------
+    >>> sorted(["f10.png", "f2.png", "f1.png"], key=natural_key)
+    ['f1.png', 'f2.png', 'f10.png']
+    """
+    text = os.fspath(path)
+    parts = _DIGITS.split(text)
+    return (tuple(int(p) if i % 2 else p for i, p in enumerate(parts)), text)
+
+
+def _is_image(path: Path) -> bool:
+    return path.suffix.lower() in IMAGE_EXTENSIONS and not path.name.startswith(".")
+
+
+def _read_image(path: Path) -> np.ndarray:
+    """Decode one image file as BGR, or raise :class:`SourceError` naming it."""
+    try:
+        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    except cv2.error:
+        image = None
+    if image is None or image.size == 0:
+        raise SourceError(
+            f"{path}: cannot be read as an image (corrupt or not an image); "
+            "replace or delete it, or pass a glob that leaves it out"
+        )
+    return to_bgr(image)
+
+
+class ImageSequenceSource(FrameSource):
+    """Frames from a list of image files, read lazily in the given order.
+
+    Parameters
+    ----------
+    paths : sequence of Path
+        Image files, in frame order (not empty).
+    name : str
+        The spec (for messages and :attr:`name`).
+    fps : float, optional
+        Frame rate of the timestamps (default 25).
+    loop : bool
+        Start again at the first image after the last.
+
+    Raises
+    ------
+    SourceError
+        When the list is empty, a file is empty, or the first image cannot be
+        decoded; later, from :meth:`read`, when an image cannot be decoded or
+        its size differs from the first.
+    """
+
+    def __init__(
+        self,
+        paths: Sequence[Path],
+        *,
+        name: str,
+        fps: float | None = None,
+        loop: bool = False,
+    ) -> None:
+        self.name = name
+        self.paths = [Path(p) for p in paths]
+        if not self.paths:
+            raise SourceError(f"{name}: no images; {_SPEC_HELP}")
+        for p in self.paths:
+            if p.stat().st_size == 0:
+                raise SourceError(f"{p}: image file is empty (0 bytes); replace or delete it")
+        self.fps = fps if fps is not None else DEFAULT_FPS
+        self.loop = loop
+        self.error = None
+        self.frame_count = len(self.paths)
+        self._pending: np.ndarray | None = _read_image(self.paths[0])
+        self.size = (int(self._pending.shape[1]), int(self._pending.shape[0]))
+        self._index = 0
+        self._closed = False
+
+    def read(self) -> Frame | None:
+        """Next image as a frame, or ``None`` after the last one (unless looping)."""
+        if self._closed:
+            return None
+        position = self._index % len(self.paths)
+        if self._index >= len(self.paths) and not self.loop:
+            return None
+        if self._pending is not None:
+            image, self._pending = self._pending, None
+        else:
+            path = self.paths[position]
+            image = _read_image(path)
+            if (image.shape[1], image.shape[0]) != self.size:
+                raise SourceError(
+                    f"{path}: image is {image.shape[1]}x{image.shape[0]} but the sequence is "
+                    f"{self.size[0]}x{self.size[1]}; resize it or remove it from the folder"
+                )
+        frame = Frame(image, self._index, self._index / self.fps)
+        self._index += 1
+        return frame
+
+    def close(self) -> None:
+        """Stop reading (there is nothing to release)."""
+        self._closed = True
+        self._pending = None
+
+
+class SyntheticSource(FrameSource):
+    """Frames of a :class:`livetrack.synth.SyntheticScene`, with its ground truth.
+
+    Parameters
+    ----------
+    scene : livetrack.synth.SyntheticScene
+        The scene to render.
+    name : str
+        The spec.
+    loop : bool
+        Render the scene again from frame 0 after its last frame.
+    fps : float, optional
+        Frame rate of the timestamps (default: the scene's, 25).
+
+    Attributes
+    ----------
+    scene : SyntheticScene
+        The scene.
+    truth : FrameTruth or None
+        Ground truth of the frame last returned by :meth:`read`.
+    """
+
+    def __init__(self, scene: Any, *, name: str, loop: bool = False, fps: float | None = None) -> None:
+        self.scene = scene
+        self.name = name
+        self.loop = loop
+        self.fps = fps if fps is not None else float(getattr(scene, "fps", DEFAULT_FPS))
+        self.frame_count = len(scene)
+        cfg = getattr(scene, "config", None) or getattr(scene, "cfg", None)
+        width, height = getattr(cfg, "width", None), getattr(cfg, "height", None)
+        self.size = (int(width), int(height)) if width and height else None
+        self.error = None
+        self.truth: Any = None
+        self._index = 0
+        self._closed = False
+
+    def read(self) -> Frame | None:
+        """Render the next frame (``truth`` then holds its ground truth)."""
+        n = self.frame_count or 0
+        if self._closed or n == 0 or (self._index >= n and not self.loop):
+            return None
+        image, self.truth = self.scene.render(self._index % n)
+        image = to_bgr(image)
+        if self.size is None:
+            self.size = (int(image.shape[1]), int(image.shape[0]))
+        frame = Frame(image, self._index, self._index / self.fps)
+        self._index += 1
+        return frame
+
+    def close(self) -> None:
+        """Stop rendering."""
+        self._closed = True
+
+
+def parse_value(text: str) -> Any:
+    """Parse one ``key=value`` value: int, float, bool, ``None`` or else the string.
+
+    Examples
+    --------
+    >>> [parse_value(v) for v in ["3", "0.5", "true", "None", "gradual", "'4'"]]
+    [3, 0.5, True, None, 'gradual', '4']
+    """
+    text = text.strip()
+    if len(text) >= 2 and text[0] == text[-1] and text[0] in "'\"":
+        return text[1:-1]
+    low = text.lower()
+    if low in ("true", "yes", "on"):
+        return True
+    if low in ("false", "no", "off"):
+        return False
+    if low in ("none", "null"):
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_synth_spec(spec: str) -> dict[str, Any]:
+    """Keyword arguments of ``SceneConfig`` from ``"synth"`` / ``"synth:key=value,key=value"``.
+
+    Values are parsed by :func:`parse_value`, then matched to the field's
+    default: a string field keeps the raw text (``illumination=none`` stays
+    ``"none"``) and a float field turns an int into a float.
+
+    Raises
+    ------
+    SourceError
+        On a malformed item or a key that is not a ``SceneConfig`` field.
+    """
+    from livetrack.synth import SceneConfig
+
+    body = spec.strip()[len("synth"):]
+    if not body.strip():
+        return {}
+    if not body.startswith(":"):
+        raise SourceError(f"{spec}: expected 'synth' or 'synth:key=value,...'; {_SPEC_HELP}")
+    fields = {f.name: f for f in dataclasses.fields(SceneConfig)}
+    out: dict[str, Any] = {}
+    for item in body[1:].split(","):
+        if not item.strip():
+            continue
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise SourceError(f"{spec}: item {item.strip()!r} is not key=value; write synth:seed=3,n_objects=6")
+        if key not in fields:
+            raise SourceError(
+                f"{spec}: unknown scene key {key!r}; valid keys: {', '.join(fields)}"
+            )
+        value = parse_value(raw)
+        default = fields[key].default
+        if isinstance(default, str) and not isinstance(value, str):
+            value = raw.strip()
+        elif isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        out[key] = value
+    return out
+
+
+def _open_synth(spec: str, *, loop: bool, fps: float | None) -> SyntheticSource:
+    from livetrack.synth import SceneConfig, SyntheticScene
+
+    kwargs = parse_synth_spec(spec)
+    try:
+        scene = SyntheticScene(SceneConfig(**kwargs))
+    except (TypeError, ValueError, ConfigError) as exc:
+        raise SourceError(f"{spec}: invalid scene settings ({exc})") from None
+    return SyntheticSource(scene, name=spec, loop=loop, fps=fps)
+
+
+def _images_in(folder: Path) -> list[Path]:
+    return sorted((p for p in folder.iterdir() if p.is_file() and _is_image(p)), key=natural_key)
+
+
+def _folder_images(folder: Path) -> list[Path]:
+    """Image files of a frame folder, natural order.
+
+    A folder with an ``input/`` subfolder of images is a CDnet sequence: its
+    frames are ``input/*`` (the ``ROI.bmp`` beside it is not a frame).
+    """
+    if (folder / "input").is_dir():
+        files = _images_in(folder / "input")
+        if files:
+            return files
+    return _images_in(folder)
+
+
+def open_source(
+    spec: str | int | os.PathLike[str],
+    *,
+    loop: bool = False,
+    fps: float | None = None,
+    strict: bool = False,
+    queue_size: int = 2,
+    reconnect: bool | None = None,
+    backoff: Backoff | None = None,
+    open_timeout: float = 10.0,
+    read_timeout: float = 10.0,
+) -> FrameSource:
+    """Open any frame source from one spec.
+
+    Parameters
+    ----------
+    spec : str, int or PathLike
+        A camera index (``0`` or ``"0"``), a video file, an image folder (or a
+        CDnet sequence folder holding ``input/``), a single image, a glob
+        pattern (``"frames/*.png"``), an ``rtsp://``/``rtsps://``/``rtmp://``/
+        ``http://``/``https://`` URL, or ``"synth"`` / ``"synth:key=value,..."``
+        (keys are :class:`livetrack.synth.SceneConfig` fields).
+    loop : bool
+        Files, folders and synthetic scenes start again after the last frame.
+        Ignored by live sources.
+    fps : float, optional
+        Frame rate to report (and base timestamps on) instead of the source's
+        own; image folders have none and default to 25.  Ignored by live sources.
+    strict : bool
+        Video files: raise when decoding stops early instead of ending with
+        ``error`` set.
+    queue_size : int
+        Live sources: frames kept waiting for the reader; when full, the oldest
+        is dropped (counted in ``dropped``).
+    reconnect : bool, optional
+        Live sources: reopen a dropped stream with ``backoff``.  Default: on for
+        network URLs, off for cameras.
+    backoff : Backoff, optional
+        Reconnection schedule (default ``Backoff()``: 0.5 s doubling to 8 s,
+        give up 30 s after the drop).
+    open_timeout, read_timeout : float
+        Network URLs: seconds FFmpeg may wait to connect and for data.
+
+    Returns
+    -------
+    FrameSource
+        An open source; use it with ``with``.
+
+    Raises
+    ------
+    SourceError
+        When the spec is unknown or the input cannot be opened (the message
+        names the input and the fix).
+
+    Examples
+    --------
+    >>> with open_source("synth:n_frames=3,seed=1") as src:  # doctest: +SKIP
+    ...     [f.index for f in src]
+    [0, 1, 2]
+    """
+    if isinstance(spec, bool):
+        raise SourceError(f"{spec!r}: a bool is not a source; {_SPEC_HELP}")
+    if isinstance(spec, int):
+        return _open_camera_source(spec, queue_size=queue_size, reconnect=reconnect, backoff=backoff)
+    if isinstance(spec, os.PathLike):
+        return _open_path(os.fspath(spec), loop=loop, fps=fps, strict=strict)
+    if not isinstance(spec, str):
+        raise SourceError(f"{spec!r}: unsupported spec type {type(spec).__name__}; {_SPEC_HELP}")
+    text = spec.strip()
+    if not text:
+        raise SourceError(f"{spec!r}: empty source spec; {_SPEC_HELP}")
+    if text.isdigit():
+        return _open_camera_source(int(text), queue_size=queue_size, reconnect=reconnect, backoff=backoff)
+    if text == "synth" or text.startswith("synth:"):
+        return _open_synth(text, loop=loop, fps=fps)
+    scheme, sep, _ = text.partition("://")
+    if sep:
+        if scheme.lower() in NETWORK_SCHEMES:
+            from livetrack.io.stream import open_network_stream
+
+            return open_network_stream(
+                text,
+                queue_size=queue_size,
+                reconnect=True if reconnect is None else reconnect,
+                backoff=backoff,
+                open_timeout=open_timeout,
+                read_timeout=read_timeout,
+            )
+        if scheme.lower() != "file":
+            raise SourceError(
+                f"{text}: unsupported URL scheme {scheme!r}; use rtsp://, http:// or https://"
+            )
+        text = text[len("file://"):]
+    return _open_path(text, loop=loop, fps=fps, strict=strict)
+
+
+def _open_camera_source(
+    index: int, *, queue_size: int, reconnect: bool | None, backoff: Backoff | None
+) -> FrameSource:
+    from livetrack.io.stream import open_camera
+
+    return open_camera(index, queue_size=queue_size, reconnect=bool(reconnect), backoff=backoff)
+
+
+def _open_path(text: str, *, loop: bool, fps: float | None, strict: bool) -> FrameSource:
+    path = Path(text).expanduser()
+    if path.is_dir():
+        files = _folder_images(path)
+        if not files:
+            raise SourceError(
+                f"{path}: folder holds no images (*.jpg, *.png, *.bmp, *.tif) and no input/ "
+                f"subfolder with them; pass a folder of frames, a glob such as '{path}/*.png', "
+                "or a video file"
+            )
+        return ImageSequenceSource(files, name=text, fps=fps, loop=loop)
+    if path.is_file():
+        if _is_image(path):
+            return ImageSequenceSource([path], name=text, fps=fps, loop=loop)
+        return VideoFileSource(path, loop=loop, fps=fps, strict=strict, name=text)
+    if glob.has_magic(text):
+        matches = sorted(
+            (Path(p) for p in glob.glob(os.path.expanduser(text), recursive=True) if os.path.isfile(p)),
+            key=natural_key,
+        )
+        if not matches:
+            raise SourceError(
+                f"{text}: glob pattern matches no files; check the folder and the extension "
+                "(e.g. 'frames/*.png')"
+            )
+        return ImageSequenceSource(matches, name=text, fps=fps, loop=loop)
+    if path.suffix:
+        raise SourceError(f"{text}: no such file; check the path")
+    raise SourceError(f"{text}: no such file or folder and not a known source spec; {_SPEC_HELP}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -242,6 +243,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``livetrack`` console script."""
+    # FFmpeg and OpenCV print their own C-level complaints on corrupt input; the CLI
+    # reports one line of its own instead (set these variables to see them).
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "FATAL")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

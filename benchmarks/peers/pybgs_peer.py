@@ -46,7 +46,8 @@ def run_pybgs_cdnet(seq_dir: str | Path, algorithm: str, max_frames: int | None 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "masks.npy"
         proc = subprocess.run([*cmd, str(out)], capture_output=True, text=True, env=env, check=True)
-        info = json.loads(proc.stdout.strip().splitlines()[-1])
+        line = next(x for x in proc.stdout.splitlines() if x.startswith("PYBGS_RESULT "))
+        info = json.loads(line.split(" ", 1)[1])
         masks = np.load(out, mmap_mode="r")
         tp = fp = fn = tn = 0
         for i, k in enumerate(range(seq.roi_first, last + 1)):

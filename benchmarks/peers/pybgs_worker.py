@@ -35,7 +35,7 @@ def main() -> None:
                 mask = mask.max(axis=2)
             masks[k - first_saved] = mask
     masks.flush()
-    print(json.dumps({"fps": last / elapsed, "frames": last}))
+    print("PYBGS_RESULT " + json.dumps({"fps": last / elapsed, "frames": last}), flush=True)
 
 
 if __name__ == "__main__":

@@ -53,25 +53,26 @@ ILLUMINATION_MODES = ("none", "gradual", "sudden")
 _SHADOW_TRUTH_FRACTION = 0.25  # a pixel is truth.shadow once darkened by >= 25 % of the full shadow
 _NOISE_BANK_SIZE = 2
 _NOISE_PAD = 64
+_PAD = 16  # background margin around the image, in pixels
 
-# Object colours (BGR).  Bright ones have luminance >= ~170, dark ones <= ~65; the
-# backgrounds have luminance ~105-150 and muted chroma, so every object differs from the
+# Object colours (BGR).  Bright ones have luminance >= ~185, dark ones <= ~55; the
+# ground has luminance ~90-140 and muted chroma, so every object differs from the
 # background in both brightness and colour.
 _BRIGHT = [
     (30, 215, 235),  # yellow
     (240, 225, 90),  # light cyan
     (200, 150, 255),  # pink
-    (40, 170, 255),  # orange
-    (255, 175, 150),  # light violet-blue
-    (245, 130, 235),  # light magenta
+    (60, 185, 255),  # orange
+    (255, 185, 160),  # light violet-blue
+    (245, 150, 240),  # light magenta
 ]
 _DARK = [
-    (25, 25, 150),  # dark red
+    (20, 20, 125),  # dark red
     (150, 40, 20),  # dark blue
     (120, 20, 90),  # purple
-    (90, 70, 10),  # dark teal
-    (20, 50, 105),  # brown
-    (70, 20, 130),  # crimson
+    (80, 60, 5),  # dark teal
+    (15, 40, 90),  # brown
+    (60, 15, 115),  # crimson
 ]
 
 # Size classes at 320x240: (name, a range, b/a range or b range, shape).
@@ -99,7 +100,8 @@ class SceneConfig:
     seed : int
         Seed of every random choice (textures, trajectories, colours, noise, jitter).
     empty_frames : int
-        Leading frames with no objects (background warm-up / bootstrapping).
+        Leading frames with no objects (background warm-up / bootstrapping); at least 0.
+        A value ``>= n_frames`` gives a scene of background only.
     noise_sigma : float
         Standard deviation of the additive Gaussian sensor noise, grey levels.
     illumination : str
@@ -193,8 +195,8 @@ class SceneConfig:
             (self.n_frames >= 1, f"n_frames={self.n_frames} must be at least 1"),
             (self.n_objects >= 0, f"n_objects={self.n_objects} is negative; use n_objects >= 0"),
             (self.seed >= 0, f"seed={self.seed} is negative; use a seed >= 0"),
-            (0 <= self.empty_frames <= self.n_frames,
-             f"empty_frames={self.empty_frames} must lie in [0, n_frames={self.n_frames}]"),
+            (self.empty_frames >= 0,
+             f"empty_frames={self.empty_frames} is negative; use empty_frames >= 0"),
             (self.noise_sigma >= 0, f"noise_sigma={self.noise_sigma} is negative; use >= 0"),
             (self.illumination in ILLUMINATION_MODES,
              f"illumination={self.illumination!r} is unknown; use one of {ILLUMINATION_MODES}"),
@@ -352,7 +354,7 @@ def _background(rng: np.random.Generator, h: int, w: int, horizon: int, sky: np.
         if y < h:
             img[y:y + max(1, int(scale))] *= 0.88
 
-    lum = _smooth_noise(rng, h, w, (5, 7)) * 12.0
+    lum = _smooth_noise(rng, h, w, (5, 7)) * 9.0
     chroma = _smooth_noise(rng, h, w, (4, 6), 3) * 7.0
     mid = _smooth_noise(rng, h, w, (max(2, h // 12), max(2, w // 12))) * 6.0
     fine = cv2.GaussianBlur(rng.standard_normal((h, w, 3)).astype(np.float32), (0, 0), 0.7)
@@ -481,7 +483,9 @@ class SyntheticScene:
         W, H = c.width, c.height
         self._scale = min(W / 320.0, H / 240.0)
         self._horizon = int(round(0.35 * H))
-        self._margin = int(math.ceil(3 * c.jitter)) + 1 if c.jitter > 0 else 0
+        # Backgrounds are generated with a fixed margin so that the texture does not depend
+        # on ``jitter`` (a jittered scene shows the same world as its steady twin).
+        self._margin = max(_PAD, int(math.ceil(3 * c.jitter)) + 1)
         ss = np.random.SeedSequence(c.seed)
         r_bg, r_bg2, r_obj, r_tex, r_jit, r_noise, r_wave = (
             np.random.default_rng(s) for s in ss.spawn(7)
@@ -496,14 +500,17 @@ class SyntheticScene:
 
         # Backgrounds with margin for the jitter.
         m = self._margin
-        ch, cw = H + 2 * m, W + 2 * m
+        ch, cw = H + 2 * _PAD, W + 2 * _PAD
         sky_a, ground_a = np.float32([172, 152, 136]), np.float32([96, 122, 110])
         sky_b, ground_b = np.float32([118, 142, 168]), np.float32([82, 102, 132])
-        self._canvases = [_background(r_bg, ch, cw, self._horizon + m, sky_a, ground_a,
+        self._canvases = [_background(r_bg, ch, cw, self._horizon + _PAD, sky_a, ground_a,
                                       self._scale)]
         if c.cut_frame is not None:
-            self._canvases.append(_background(r_bg2, ch, cw, self._horizon + m, sky_b, ground_b,
-                                              self._scale))
+            self._canvases.append(_background(r_bg2, ch, cw, self._horizon + _PAD, sky_b,
+                                              ground_b, self._scale))
+        if m > _PAD:
+            self._canvases = [cv2.copyMakeBorder(cv, *([m - _PAD] * 4), cv2.BORDER_REFLECT)
+                              for cv in self._canvases]
         if self._pillar is not None:
             for canvas in self._canvases:
                 _draw_pillar(canvas, self._pillar[0] + m, self._pillar[1] + m, r_bg)
@@ -727,6 +734,16 @@ class SyntheticScene:
             return float(1.0 + (c.illumination_gain - 1.0) * u * u * (3.0 - 2.0 * u))
         return 1.0
 
+    @property
+    def pillar(self) -> tuple[int, int] | None:
+        """Columns ``[x0, x1)`` of the occluder pillar in scene coordinates, or None."""
+        return self._pillar
+
+    @property
+    def horizon(self) -> int:
+        """First image row of the ground (scene coordinates); shadows fall only below it."""
+        return self._horizon
+
     def offset(self, index: int) -> tuple[float, float]:
         """Camera shift ``(dx, dy)`` of frame ``index`` in pixels."""
         return float(self._offsets[index, 0]), float(self._offsets[index, 1])
@@ -755,7 +772,7 @@ class SyntheticScene:
         c = self.config
         W, H, m = c.width, c.height, self._margin
         canvas = self._canvases[1 if c.cut_frame is not None and index >= c.cut_frame else 0]
-        if m == 0 or (ox == 0.0 and oy == 0.0):
+        if ox == 0.0 and oy == 0.0:
             bg = canvas[m:m + H, m:m + W].copy()
         else:
             M = np.float32([[1, 0, m + ox], [0, 1, m + oy]])

@@ -16,23 +16,7 @@ from typing import Any
 
 from livetrack import __version__
 from livetrack.errors import ConfigError, LivetrackError
-
-
-def parse_value(text: str) -> Any:
-    """``"3"`` -> 3, ``"0.5"`` -> 0.5, ``"true"`` -> True, ``"none"`` -> None, else the string."""
-    low = text.strip().lower()
-    if low in ("true", "yes", "on"):
-        return True
-    if low in ("false", "no", "off"):
-        return False
-    if low in ("none", "null"):
-        return None
-    for cast in (int, float):
-        try:
-            return cast(text)
-        except ValueError:
-            pass
-    return text
+from livetrack.textvalues import parse_value
 
 
 def parse_params(items: Sequence[str] | None) -> dict[str, Any]:

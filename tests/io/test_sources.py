@@ -245,8 +245,8 @@ def test_synth_spec():
         open_source("synth:colour=red")
     with pytest.raises(SourceError, match=r"not key=value"):
         open_source("synth:seed")
-    with pytest.raises(SourceError, match=r"synth:n_frames=6: invalid scene settings .*empty_frames"):
-        open_source("synth:n_frames=6")
+    with pytest.raises(SourceError, match=r"synth:width=8: invalid scene settings .*width"):
+        open_source("synth:width=8")
     with open_source("synth:n_frames=6,empty_frames=0,width=80,height=60,seed=2") as src:
         assert (src.frame_count, src.size, src.fps, src.is_live) == (6, (80, 60), 25.0, False)
         frames = list(src)

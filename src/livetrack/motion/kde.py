@@ -15,10 +15,12 @@ Selective update: the sample buffer is a ring of ``N`` slots shared by all
 pixels; every ``sample_interval`` frames the next slot is overwritten, but
 only at pixels classified as background, so a foreground pixel keeps its
 older background samples and a moving object never enters the model.  The
-first ``N`` sample writes are blind (every pixel), which is the paper's
-training phase.  An optional long-term rule (``absorb_frames``) blindly
-writes pixels that stayed foreground that many frames, so an object that
-stops, or a ghost of one present at start-up, is eventually absorbed.
+first frame fills the whole buffer, and an optional blind training phase
+(``training_frames``) writes every pixel, as in the paper.  A long-term rule
+(``absorb_frames``) blindly writes pixels that stayed foreground that many
+frames, so an object that stops for good, or the ghost of one present in the
+first frame, is eventually absorbed; ``absorb_frames=0`` is pure selective
+update.
 
 Optional normalised chromaticity (``chromaticity=True``) replaces BGR by
 ``(r, g) = (R, G) / (R + G + B)`` scaled to 0..255, which the paper uses to
@@ -28,7 +30,8 @@ Speed: samples are stored as uint8 planes, the kernel sum runs over the
 first ``early_samples`` samples for all pixels and over the rest only for
 pixels not yet above the threshold (the paper's partial evaluation), and
 the bandwidth median is refreshed for a rotating slice of the image each
-frame (the whole image every ``bandwidth_refresh`` frames).
+frame (the whole image every ``bandwidth_refresh`` frames).  A 3 x 3 median
+filter cleans the returned mask (``post_median``).
 """
 
 from __future__ import annotations
@@ -78,7 +81,9 @@ class KernelDensity(BackgroundModel):
         insensitive, blind to changes of brightness alone).
     absorb_frames : int
         Blindly update pixels that stayed foreground for this many frames
-        (0 switches the long-term rule off: pure selective update).
+        (0 switches the long-term rule off: pure selective update).  The
+        default, 6 s at 25 fps, removes ghosts of objects present in the first
+        frame and absorbs objects that stop for good.
     early_samples : int
         Samples evaluated for every pixel before the sum continues only for
         pixels still below the threshold.
@@ -87,6 +92,10 @@ class KernelDensity(BackgroundModel):
     post_median : int
         Size of a median filter applied to the returned mask (odd; 0 or 1 for
         none).  The model itself is updated from the unfiltered decision.
+    training_frames : int
+        Leading frames whose samples are written at every pixel (blind), the
+        paper's training phase; afterwards only background pixels are written.
+        The first frame always fills the whole buffer.
 
     Examples
     --------
@@ -108,10 +117,11 @@ class KernelDensity(BackgroundModel):
         min_sigma: float = 3.0,
         max_sigma: float = 40.0,
         chromaticity: bool = False,
-        absorb_frames: int = 0,
+        absorb_frames: int = 150,
         early_samples: int = 4,
         bandwidth_refresh: int = 16,
         post_median: int = 3,
+        training_frames: int = 0,
     ) -> None:
         super().__init__()
         if n_samples < 3:
@@ -127,6 +137,8 @@ class KernelDensity(BackgroundModel):
             raise ConfigError(f"kde: need 0 < min_sigma ({min_sigma}) <= max_sigma ({max_sigma})")
         if post_median not in (0, 1) and (post_median < 3 or post_median % 2 == 0):
             raise ConfigError(f"kde: post_median={post_median} must be 0, 1 or an odd size >= 3")
+        if training_frames < 0:
+            raise ConfigError(f"kde: training_frames={training_frames} must be >= 0")
         if absorb_frames < 0:
             raise ConfigError(f"kde: absorb_frames={absorb_frames} must be >= 0 (0 = off)")
         self.n_samples = int(n_samples)
@@ -139,6 +151,7 @@ class KernelDensity(BackgroundModel):
         self.early_samples = min(int(early_samples), self.n_samples)
         self.bandwidth_refresh = int(bandwidth_refresh)
         self.post_median = int(post_median)
+        self.training_frames = int(training_frames)
         self._reset()
 
     # ------------------------------------------------------------------ state
@@ -207,7 +220,7 @@ class KernelDensity(BackgroundModel):
         fg_run[background] = 0
         fg_run[~background] += 1
         if self._t % self.sample_interval == 0:
-            if self._writes < self.n_samples:
+            if self._t <= self.training_frames:
                 write = None
             else:
                 write = background
@@ -256,6 +269,19 @@ class KernelDensity(BackgroundModel):
                 part += np.exp(-_channel_sum(d))
             acc[todo] = part
         return acc >= limit
+
+    def bandwidth(self) -> np.ndarray:
+        """Kernel bandwidth ``sigma`` per pixel and feature channel, ``H x W x C`` float32.
+
+        Raises
+        ------
+        ModelError
+            When no frame has been applied yet.
+        """
+        if self._inv2var is None or self._shape is None:
+            raise ModelError("kde: no bandwidth yet; call apply() with a frame first")
+        sigma = np.sqrt(0.5 / self._inv2var)
+        return np.ascontiguousarray(sigma.T).reshape(self._shape[0], self._shape[1], -1)
 
     def background(self) -> np.ndarray:
         """The colour each pixel last had while classified background.

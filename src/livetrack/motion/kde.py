@@ -180,7 +180,12 @@ class KernelDensity(BackgroundModel):
         return out
 
     def _refresh_bandwidth(self, start: int, stop: int) -> None:
-        """sigma = median |x_i - x_{i+1}| / (0.68 sqrt 2) over consecutive slots, pixels start:stop."""
+        """sigma = median |x_i - x_{i+1}| / (0.68 sqrt 2) over consecutive slots, pixels start:stop.
+
+        Slots are written in time order, so neighbouring slots hold consecutive
+        samples except across the slot written last (one pair of N - 1) and
+        where selective update skipped a write.
+        """
         s = self._samples[:, :, start:stop].astype(np.int16)
         dev = np.abs(s[1:] - s[:-1]).astype(np.uint8)  # (N - 1, C, n)
         k = (dev.shape[0] - 1) // 2

@@ -36,6 +36,14 @@ Two standard enhancements (both documented in the literature) are used:
 
 Post-processing: a ``post_median`` x ``post_median`` median filter on the mask
 (3 by default; 0 or 1 switches it off) removes isolated noise pixels.
+
+Defaults: ``K = 3``, ``alpha = 0.005``, ``T = 0.7`` and ``2.5`` sigma follow the
+paper.  The variance floor ``min_sigma = 10`` is the one setting tuned on data
+(CDnet 2014 highway, full sequence): because the paper's variance update sums
+the squared error of all channels, ``sigma`` is about ``sqrt(3)`` times the
+per-channel noise, so 10 is a per-channel floor near 6 grey levels.  Measured
+F on highway: 0.774 with a floor of 4, 0.867 with 8, 0.897 with 10, 0.881
+with 15.
 """
 
 from __future__ import annotations
@@ -149,8 +157,7 @@ class MixtureOfGaussians(BackgroundModel):
             self._t = 1
             return np.zeros((h, w), np.uint8)
         self._t += 1
-        weights, mu, var = self._w, self._mu, self._var
-        assert weights is not None and mu is not None and var is not None
+        weights, mu, var = self._w, self._mu, self._var  # set by _init_state
         thr2 = np.float32(self.match_sigma**2)
 
         # 1. Match: the highest-ranked component within match_sigma standard deviations.

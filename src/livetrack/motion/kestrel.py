@@ -316,6 +316,14 @@ class Kestrel(BackgroundModel):
         _check_int(who, "min_update_period", min_update_period, 1, update_period)
         _check_int(who, "post_median", post_median, 0, 31)
         _check_int(who, "post_close", post_close, 0, 31)
+        for flag, value in (
+            ("texture", texture),
+            ("feedback", feedback),
+            ("propagate", propagate),
+            ("fill_holes", fill_holes),
+        ):
+            if not isinstance(value, bool | np.bool_):
+                raise ConfigError(f"{who}: {flag}={value!r} must be True or False")
         if post_median > 1 and post_median % 2 == 0:
             raise ConfigError(f"{who}: post_median={post_median} must be odd (or 0 to disable)")
         if not (isinstance(scale, int | float) and 0.0 < scale <= 1.0):

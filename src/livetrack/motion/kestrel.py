@@ -108,9 +108,11 @@ does a quarter of the per-sample work and, on 320 x 240 CDnet video, loses no
 accuracy (the reduction averages noise), but blobs narrower than about
 ``post_median / scale`` pixels are lost.  ``update_period`` is the adaptation
 time constant (frames); ``post_median`` removes blobs smaller than about half
-its area at the processing resolution.  ``texture`` adds LBSP codes; on the
-data above it changed F by less than 0.002 for a third of the speed, so both
-presets leave it off.
+its area at the processing resolution.  ``texture`` adds LBSP codes: on CDnet
+highway it raises recall slightly (F +0.001) for a third of the speed, but the
+codes of waving foliage change from frame to frame, and on the synthetic
+waving-tree scene precision falls from 0.98 to 0.79 (``"kestrel_best"``), so
+both presets leave it off.
 
 Presets
 -------
@@ -118,10 +120,14 @@ Presets
 livetrack's default model): half resolution, 12 samples.  :class:`KestrelBest`
 (registry ``"kestrel_best"``) works at full resolution with 20 samples, a
 larger majority filter, closing and hole filling: it is kinder to small
-objects and strongly dynamic backgrounds at about a fifth of the speed.  On
-CDnet 2014 baseline/highway (one core) ``"kestrel"`` gives F = 0.960 at about
-three times MOG2's frame rate and ``"kestrel_best"`` F = 0.962 at about 0.7
-times MOG2's; ``benchmarks/kestrel_sweep.py`` prints the table.
+objects and strongly dynamic backgrounds at about a quarter of the speed.  On
+CDnet 2014 baseline/highway (320 x 240, one core) ``"kestrel"`` gives
+F = 0.960 at about 3.5 times OpenCV MOG2's frame rate (~2,200 fps) and
+``"kestrel_best"`` F = 0.962 at about 0.8 times MOG2's (~500 fps);
+``benchmarks/kestrel_sweep.py`` prints the table.  About 93 % of the remaining
+false positives there are pixels the ground truth labels *shadow*: the nearly
+black contact shadows under the cars, as dark as the cars' own dark parts, so
+no colour or texture rule separates them.
 """
 
 from __future__ import annotations
@@ -212,11 +218,11 @@ def _slices(d: int, n: int) -> tuple[slice, slice]:
 class Kestrel(BackgroundModel):
     """Sample-based background model with LBSP texture and pixel-level feedback.
 
-    The real-time preset (livetrack's default model): half resolution, 8
+    The real-time preset (livetrack's default model): half resolution, 12
     samples, feedback on.  The algorithm and the feedback rules are described
     in the module docstring; in short, a pixel is background when
     ``min_matches`` of its ``samples`` stored values lie within an adaptive
-    radius ``R(x) * color_radius`` per channel, and background pixels refresh a
+    L1 radius ``C * R(x) * color_radius``, and background pixels refresh a
     random sample (and a neighbour's) with probability ``1 / T(x)``.
     References: Barnich & Van Droogenbroeck, TIP 2011 (ViBe); St-Charles,
     Bilodeau & Bergevin, TIP 2015 (SuBSENSE); Bilodeau et al., CRV 2013 (LBSP).
@@ -234,8 +240,9 @@ class Kestrel(BackgroundModel):
         C channels must be at most ``C * color_radius * R(x)``.
     texture : bool
         Also require the 8-bit LBSP texture codes to match (Hamming distance at
-        most ``texture_radius * R(x)``). Helps camouflaged objects on textured
-        backgrounds; costs about a third of the speed.
+        most ``texture_radius * R(x)``). Finds slightly more of camouflaged
+        objects, costs about a third of the speed and many false positives on
+        waving foliage.
     texture_radius : int
         Base Hamming radius of the 8-bit LBSP codes (0 to 8).
     lbsp_threshold : float
@@ -531,7 +538,7 @@ class KestrelBest(Kestrel):
     Same algorithm and parameters as :class:`Kestrel` (see the module
     docstring); only the defaults differ.  It keeps blobs a few pixels wide,
     copes better with strongly dynamic backgrounds (waving trees plus camera
-    shake) and runs at about a fifth of the real-time preset's speed.
+    shake) and runs at about a quarter of the real-time preset's speed.
     """
 
     name = "kestrel_best"

@@ -515,7 +515,12 @@ class Kestrel(BackgroundModel):
         return cv2.resize(post, (W, H), interpolation=cv2.INTER_NEAREST)
 
     def background(self) -> np.ndarray:
-        """Per-pixel median of the samples, at the input size and number of channels.
+        """Per-pixel mean of the samples, at the input size and number of channels.
+
+        The samples of a pixel are all values that matched its background, so
+        their mean is its background colour (the median would be a little more
+        robust near edges but costs 30 to 100 times more; wrappers such as the
+        illumination compensation call this every frame).
 
         Raises
         ------
@@ -524,8 +529,13 @@ class Kestrel(BackgroundModel):
         """
         if self._samples is None or self._shape is None:
             raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
-        med = np.median(self._samples, axis=1).round().astype(np.uint8)
-        img = med[0] if self._c == 1 else np.ascontiguousarray(med.transpose(1, 2, 0))
+        c, n, h, w = self._samples.shape
+        planes = [
+            cv2.reduce(self._samples[ch].reshape(n, h * w), 0, cv2.REDUCE_AVG, dtype=cv2.CV_32F)
+            .reshape(h, w)
+            for ch in range(c)
+        ]
+        img = cv2.convertScaleAbs(planes[0] if c == 1 else cv2.merge(planes))
         H, W = self._shape[:2]
         if img.shape[:2] != (H, W):
             img = cv2.resize(img, (W, H), interpolation=cv2.INTER_LINEAR)

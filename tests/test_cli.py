@@ -60,11 +60,12 @@ def test_bad_param_is_config_error(tmp_path, capsys):
 
 
 def test_eval_cdnet_json(highway_dir, capsys):
-    assert main(["eval", "cdnet", str(highway_dir), "--method", "mog2", "--json", "--max-frames", "520",
+    assert main(["eval", "cdnet", str(highway_dir), "--method", "kestrel", "--json", "--max-frames", "600",
                  "--quiet"]) == 0
     rec = json.loads(capsys.readouterr().out.strip())
     assert list(rec) == ["sequence", "method", "tp", "fp", "fn", "tn", "precision", "recall", "f_measure", "fps"]
-    assert rec["sequence"] == "highway" and 0.5 < rec["f_measure"] < 1
+    assert rec["sequence"] == "highway" and rec["method"] == "kestrel"
+    assert 0.85 < rec["f_measure"] < 1 and rec["tp"] > 0
 
 
 def test_demo_scores_against_truth(tmp_path, capsys):
@@ -72,4 +73,4 @@ def test_demo_scores_against_truth(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "against exact ground truth" in out
     f = float(out.split(" F ")[1].split()[0])
-    assert f > 0.8, out
+    assert f > 0.9, out

@@ -45,7 +45,9 @@ def run_demo(
 ) -> DemoReport:
     """Run ``method`` on the synthetic scene ``spec`` and score it against exact masks.
 
-    The first 30 frames (background learning) are not scored.
+    The scene has cast shadows and a gradual lighting change, so the demo runs
+    with the shadow and illumination options on (what a user of a real camera
+    would turn on).  The first 30 frames (background learning) are not scored.
     """
     scene = SyntheticScene(_config_from_spec(spec))
     counts = np.zeros(3, np.int64)  # tp, fp, fn
@@ -59,6 +61,8 @@ def run_demo(
         counts[1] += np.count_nonzero(pred & ~truth)
         counts[2] += np.count_nonzero(~pred & truth)
 
-    summary = run_detect(spec, method, out_dir, progress=progress, on_frame=score)
+    summary = run_detect(
+        spec, method, out_dir, shadows=True, illumination=True, progress=progress, on_frame=score
+    )
     tp, fp, fn = (int(v) for v in counts)
     return DemoReport(summary, tp / max(tp + fp, 1), tp / max(tp + fn, 1))

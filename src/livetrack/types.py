@@ -7,6 +7,8 @@ single type every detector returns (boxes in ``xyxy`` float pixels).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
 
 import numpy as np
 
@@ -124,3 +126,81 @@ class Detections:
             np.concatenate([p.class_id for p in parts]),
             masks,
         )
+
+
+class TrackState(str, Enum):
+    """Lifecycle state of a track (seed thesis, section 3.2).
+
+    ``LOCKING``: tentative, not yet confirmed by enough hits.
+    ``TRACKING``: confirmed and matched recently.
+    ``RECOVERY``: confirmed but unmatched; coasting on its prediction and
+    waiting to re-acquire the same id within a time limit.
+    ``DELETED``: ended (lost too long, or never confirmed).
+    """
+
+    LOCKING = "locking"
+    TRACKING = "tracking"
+    RECOVERY = "recovery"
+    DELETED = "deleted"
+
+
+@dataclass(slots=True)
+class Track:
+    """One tracked object as returned by a multi-object tracker for one frame.
+
+    Attributes
+    ----------
+    id : int
+        Stable identity (1-based, as in MOTChallenge files).
+    state : TrackState
+        Lifecycle state.
+    xyxy : np.ndarray
+        ``(4,)`` float32 box estimate in pixels.
+    velocity : np.ndarray
+        ``(2,)`` float32 box-centre velocity in pixels per frame.
+    score : float
+        Confidence (the matched detection's score, decayed while coasting).
+    age : int
+        Frames since the track was created.
+    hits : int
+        Frames in which it was matched to a detection.
+    misses : int
+        Consecutive frames without a match.
+    detection_index : int
+        Index of the detection matched this frame, or -1.
+    """
+
+    id: int
+    state: TrackState
+    xyxy: np.ndarray
+    velocity: np.ndarray
+    score: float = 0.0
+    age: int = 0
+    hits: int = 0
+    misses: int = 0
+    detection_index: int = -1
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something that happened: a track started, was lost, recovered or ended; a zone was entered.
+
+    Attributes
+    ----------
+    kind : str
+        ``"track_started"``, ``"track_lost"``, ``"track_recovered"``, ``"track_ended"``, ...
+    frame : int
+        0-based frame index.
+    timestamp : float
+        Seconds, as in :class:`Frame`.
+    track_id : int
+        The track concerned, or -1.
+    data : dict
+        Extra JSON-serialisable fields (box, zone name, ...).
+    """
+
+    kind: str
+    frame: int
+    timestamp: float = 0.0
+    track_id: int = -1
+    data: dict[str, Any] = field(default_factory=dict)

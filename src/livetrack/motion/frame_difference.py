@@ -48,7 +48,7 @@ def abs_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     d = cv2.absdiff(a, b)
     if d.ndim == 3:
-        d = d.max(axis=2)
+        d = np.maximum(np.maximum(d[:, :, 0], d[:, :, 1]), d[:, :, 2])
     return d
 
 
@@ -80,7 +80,7 @@ class FrameDifference(BackgroundModel):
 
     name = "framediff"
 
-    def __init__(self, threshold: float = 20.0, median_size: int = 3) -> None:
+    def __init__(self, threshold: float = 10.0, median_size: int = 5) -> None:
         super().__init__()
         _check_common(type(self).__name__, threshold, median_size)
         self.threshold = float(threshold)
@@ -142,7 +142,7 @@ class ThreeFrameDifference(BackgroundModel):
 
     name = "framediff3"
 
-    def __init__(self, threshold: float = 20.0, align: str = "current", median_size: int = 3) -> None:
+    def __init__(self, threshold: float = 8.0, align: str = "current", median_size: int = 5) -> None:
         super().__init__()
         _check_common(type(self).__name__, threshold, median_size)
         if align not in ("current", "middle"):

@@ -3,8 +3,8 @@
 Each pixel (and colour channel) keeps a running mean ``mu`` and variance
 ``sigma**2`` updated with learning rate ``alpha`` (Wren et al.'s Pfinder,
 1997).  Only pixels classified as background are updated at the full rate
-("selective update"); foreground pixels are updated at a much smaller rate so
-that a stopped object or a ghost left by the initial frame is slowly absorbed.
+("selective update"); foreground pixels move their mean at a much smaller
+rate so that a stopped object or a ghost is slowly absorbed.
 
 Classification uses the colour confidence map of Javed, Shafique & Shah
 (2002): for each channel, with ``d = |I - mu| / sigma``, the confidence is 0
@@ -106,22 +106,23 @@ def confidence_map(
     d /= std.astype(np.float32, copy=False)
     conf = ramp_confidence(d, low, high)
     if conf.ndim == 3:
-        conf = conf.max(axis=2)
+        conf = np.maximum.reduce([conf[:, :, c] for c in range(conf.shape[2])])
     return conf
 
 
 class RunningGaussian(BackgroundModel):
     """Per-pixel running Gaussian (Pfinder) classified with the colour confidence map.
 
-    Update, per channel, with ``a = alpha`` at background pixels and
-    ``a = alpha * foreground_rate`` at foreground pixels::
+    Update, per channel, with ``a = max(alpha, 1 / n)`` (``n`` frames seen)::
 
-        mu    <- mu + a (I - mu)
-        var   <- var + a ((I - mu)^2 - var),  clipped to [min_sigma^2, max_sigma^2]
+        mu    <- mu + a (I - mu)              at background pixels
+        mu    <- mu + a * foreground_rate (I - mu)   at foreground pixels
+        var   <- var + a ((I - mu)^2 - var)   at background pixels only,
+                 clipped to [min_sigma^2, max_sigma^2]
 
-    During the first ``1 / alpha`` frames the rate is ``max(alpha, 1 / (n + 1))``
-    at every pixel (a cumulative average), so the model is usable after a few
-    frames and the objects present at start-up do not leave lasting ghosts.
+    During the first ``warmup`` frames every pixel is updated at the full rate
+    (a cumulative average), so a model started with objects in view does not
+    keep them as lasting ghosts.
 
     Parameters
     ----------
@@ -132,17 +133,20 @@ class RunningGaussian(BackgroundModel):
     high : float
         ``M``: distance at which colour confidence reaches 100.
     threshold : float
-        Confidence (0-100) above which a pixel is foreground.
+        Confidence (0-100) above which a pixel is foreground (30 with m=2, M=4: ``|I - mu| > 2.6 sigma``).
     init_sigma : float
         Standard deviation given to every pixel by the first frame (grey levels).
     min_sigma : float
-        Lower bound of the standard deviation (keeps JPEG-flat pixels from becoming hypersensitive).
+        Lower bound of the standard deviation (keeps flat, noise-free pixels from becoming hypersensitive).
     max_sigma : float
         Upper bound of the standard deviation.
     foreground_rate : float
-        Fraction of ``alpha`` at which foreground pixels are updated (0: strictly selective update).
+        Fraction of the rate at which foreground pixels update their mean (0: strictly selective),
+        so that stopped objects and ghosts are slowly absorbed.
     median_size : int
         Odd size of the median filter that cleans the mask (0 or 1: none).
+    warmup : int
+        Frames after the first (or after ``reset()``) during which every pixel learns at full rate.
     """
 
     name = "gaussian"
@@ -237,28 +241,41 @@ class RunningGaussian(BackgroundModel):
         if self._mean is None or self._var is None:
             self._init_state(image)
             return
+        self._learn(image.astype(np.float32) - self._mean, foreground)
+
+    def _learn(self, d: np.ndarray, foreground: np.ndarray) -> None:
+        """The update given ``d = I - mu`` (float32, the input's shape)."""
+        assert self._mean is not None and self._var is not None
         self._n += 1
-        base = max(self.alpha, 1.0 / self._n)
-        rate = np.where(foreground, np.float32(base * self.foreground_rate), np.float32(base))
-        if self._n <= self.warmup:
-            rate[:] = base  # start-up: cumulative average everywhere
-        if image.ndim == 3:
-            rate = rate[:, :, None]
-        d = image.astype(np.float32) - self._mean
+        base = np.float32(max(self.alpha, 1.0 / self._n))
+        if self._n <= self.warmup:  # start-up: cumulative average everywhere
+            rate = vrate = base
+        else:
+            rate = np.where(foreground, base * np.float32(self.foreground_rate), base)
+            vrate = np.where(foreground, np.float32(0.0), base)  # no variance learning under objects
+            if d.ndim == 3:
+                rate, vrate = rate[:, :, None], vrate[:, :, None]
         self._mean += rate * d
-        vrate = rate if self._n <= self.warmup else np.where(foreground, np.float32(0), np.float32(base))
-        if image.ndim == 3 and vrate.ndim == 2:
-            vrate = vrate[:, :, None]
         self._var += vrate * (d * d - self._var)
         np.clip(self._var, self.min_sigma**2, self.max_sigma**2, out=self._var)
 
     def _apply(self, image: np.ndarray) -> np.ndarray:
-        if self._mean is None:
+        if self._mean is None or self._var is None:
             self._init_state(image)
             return np.zeros(image.shape[:2], np.uint8)
-        mask = self.classify(self.confidence_map(image))
-        self.update(image, mask == FOREGROUND)
+        conf, d = self._confidence_and_difference(image)
+        mask = self.classify(conf)
+        self._learn(d, mask == FOREGROUND)
         return mask
+
+    def _confidence_and_difference(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Confidence map and ``d = I - mu`` (reused by the update)."""
+        assert self._mean is not None and self._var is not None
+        d = image.astype(np.float32) - self._mean
+        conf = ramp_confidence(np.abs(d) / np.sqrt(self._var), self.low, self.high)
+        if conf.ndim == 3:
+            conf = np.maximum.reduce([conf[:, :, c] for c in range(conf.shape[2])])
+        return conf, d
 
     def _reset(self) -> None:
         self._mean = None

@@ -65,9 +65,9 @@ class ApproximateMedian(BackgroundModel):
     def __init__(
         self,
         step: float = 1.0,
-        threshold: float = 20.0,
+        threshold: float = 25.0,
         adaptive: bool = True,
-        k: float = 4.0,
+        k: float = 3.0,
         mad_step: float = 0.25,
         median_size: int = 5,
     ) -> None:
@@ -119,7 +119,7 @@ class ApproximateMedian(BackgroundModel):
         absdiff = np.abs(diff)
         over = absdiff > self.thresholds()
         if over.ndim == 3:
-            over = over.any(axis=2)
+            over = over[:, :, 0] | over[:, :, 1] | over[:, :, 2]
         mask = np.where(over, FOREGROUND, BACKGROUND).astype(np.uint8)
         if self.median_size > 1:
             mask = cv2.medianBlur(mask, self.median_size)

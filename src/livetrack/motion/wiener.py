@@ -90,9 +90,11 @@ def levinson_durbin(r: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
     >>> np.round(a, 6).tolist(), round(float(e), 6)
     ([0.9, 0.0], 1.0)
     """
-    r = np.asarray(r, np.float64)
+    r = np.asarray(r)
+    if r.dtype != np.float32:
+        r = r.astype(np.float64)
     shape = r.shape[1:]
-    a = np.zeros((order,) + shape, np.float64)
+    a = np.zeros((order,) + shape, r.dtype)
     error = r[0].copy()
     for i in range(order):
         acc = r[i + 1] - np.einsum("j...,j...->...", a[:i], r[i:0:-1]) if i else r[1].copy()
@@ -100,7 +102,7 @@ def levinson_durbin(r: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
         if i:
             a[:i] = a[:i] - kappa * a[i - 1 :: -1][:i]
         a[i] = kappa
-        error = error * (1.0 - kappa * kappa)
+        error = error * (1 - kappa * kappa)
     return a, error
 
 
@@ -188,7 +190,7 @@ class WienerPredictor(BackgroundModel):
     def _fit(self) -> None:
         assert self._hist is not None
         idx = (self._pos - self._count + np.arange(self._count)) % self.window
-        history = self._hist[idx] if self._count < self.window else np.roll(self._hist, -self._pos, axis=0)
+        history = self._hist[idx]  # oldest first
         mean, r = autocorrelation(history, self.order)
         # White-noise loading keeps constant (e.g. saturated) pixels well posed.
         r[0] = r[0] * np.float32(1.0 + 1e-3) + np.float32(1e-3)
@@ -230,7 +232,7 @@ class WienerPredictor(BackgroundModel):
         pred, sigma = self.predict()
         over = np.abs(frame - pred) > np.float32(self.k) * sigma
         if over.ndim == 3:
-            over = over.any(axis=2)
+            over = over[:, :, 0] | over[:, :, 1] | over[:, :, 2]
         mask = np.where(over, FOREGROUND, BACKGROUND).astype(np.uint8)
         if self.median_size > 1:
             mask = cv2.medianBlur(mask, self.median_size)

@@ -1,0 +1,311 @@
+"""Tests of livetrack.pipeline (with its sinks: draw_tracks, io.events, io.mot writer).
+
+Plumbing is tested with small stand-in stages; tracking accuracy with the real
+motion detector and MultiTracker on synthetic scenes with exact ground truth.
+"""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from livetrack.draw import color_for
+from livetrack.draw_tracks import Trails, draw_tracks
+from livetrack.errors import ConfigError, DatasetError, SourceError
+from livetrack.io.events import EventLog, read_events
+from livetrack.io.mot import read_mot_tracks
+from livetrack.pipeline import (
+    STAGES,
+    TRACK_ENDED,
+    TRACK_LOST,
+    TRACK_RECOVERED,
+    TRACK_STARTED,
+    AnnotatedVideoSink,
+    MotTracksSink,
+    Pipeline,
+)
+from livetrack.types import Detections, Event, Frame, Track, TrackState
+
+# --------------------------------------------------------------------------- stand-in stages
+
+
+def _frames(n: int, boxes_at=None, size=(64, 48)) -> list[Frame]:
+    """``n`` black frames with white squares at ``boxes_at(i) -> list of xyxy``."""
+    out = []
+    for i in range(n):
+        img = np.zeros((size[1], size[0], 3), np.uint8)
+        for x1, y1, x2, y2 in (boxes_at(i) if boxes_at else []):
+            img[y1:y2, x1:x2] = 255
+        out.append(Frame(img, i, i / 10.0))
+    return out
+
+
+class WhiteBoxDetector:
+    """Connected components of white pixels."""
+
+    def __init__(self, fail_at: int | None = None) -> None:
+        self.calls = 0
+        self.fail_at = fail_at
+
+    def detect(self, image: np.ndarray) -> Detections:
+        if self.fail_at is not None and self.calls == self.fail_at:
+            raise SourceError("camera unplugged")
+        self.calls += 1
+        n, _, stats, _ = cv2.connectedComponentsWithStats((image[..., 0] > 128).astype(np.uint8))
+        xywh = stats[1:, :4].astype(np.float32)
+        xywh[:, 2:] += xywh[:, :2]
+        return Detections(xywh, np.ones(n - 1, np.float32), np.zeros(n - 1, np.int32))
+
+
+class OrderTracker:
+    """Id = 1 + rank of the detection by x; reports events with a wrong frame number."""
+
+    def __init__(self) -> None:
+        self.last_events: list[Event] = []
+        self.seen: set[int] = set()
+
+    def update(self, detections: Detections, image=None) -> list[Track]:
+        order = np.argsort(detections.xyxy[:, 0]) if len(detections) else []
+        tracks = [Track(int(r) + 1, TrackState.TRACKING, detections.xyxy[i], np.zeros(2, np.float32),
+                        1.0, detection_index=int(i)) for r, i in enumerate(order)]
+        self.last_events = [Event(TRACK_STARTED, -99, -1.0, t.id) for t in tracks if t.id not in self.seen]
+        self.seen |= {t.id for t in tracks}
+        return tracks
+
+
+class ScriptedTracker:
+    """Reports the tracks of a script (frame -> [(id, state)]), no events of its own."""
+
+    def __init__(self, script: dict[int, list[tuple[int, TrackState]]]) -> None:
+        self.script = script
+        self.n = 0
+
+    def update(self, detections: Detections, image=None) -> list[Track]:
+        tracks = [Track(i, s, np.array([0, 0, 4, 4], np.float32), np.zeros(2, np.float32))
+                  for i, s in self.script.get(self.n, [])]
+        self.n += 1
+        return tracks
+
+
+class RecordingSink:
+    def __init__(self, fail_on_close: bool = False) -> None:
+        self.frames: list[int] = []
+        self.events: list[Event] = []
+        self.end_events: list[Event] = []
+        self.closed = 0
+        self.fail_on_close = fail_on_close
+
+    def write(self, frame, detections, tracks, events) -> None:
+        self.frames.append(frame.index)
+        self.events.extend(events)
+
+    def write_events(self, events) -> None:
+        self.end_events.extend(events)
+
+    def close(self) -> None:
+        self.closed += 1
+        if self.fail_on_close:
+            raise OSError("disk full")
+
+
+def _two_boxes(i: int) -> list[tuple[int, int, int, int]]:
+    return [(2 + i, 5, 10 + i, 13), (40, 20, 48, 30)]
+
+
+# --------------------------------------------------------------------------- plumbing
+
+
+def test_stages_run_in_order_and_are_timed():
+    sink = RecordingSink()
+    seen = []
+
+    def analytics(frame, tracks):
+        seen.append((frame.index, [t.id for t in tracks]))
+        return [Event("zone_entered", frame.index, frame.timestamp, 1)] if frame.index == 2 else []
+
+    pipe = Pipeline(_frames(6, _two_boxes), WhiteBoxDetector(), OrderTracker(), [analytics], [sink])
+    stats = pipe.run()
+    assert stats.frames == 6 and stats.detections == 12 and stats.track_ids == {1, 2}
+    assert sink.frames == list(range(6)) and sink.closed == 1
+    assert seen[0] == (0, [1, 2])
+    for name in (*STAGES, "total"):
+        assert pipe.timings[name].calls == 6
+    assert pipe.timings["total"].mean_ms >= pipe.timings["detect"].mean_ms > 0
+    assert pipe.timings["detect"].fps == pytest.approx(1000 / pipe.timings["detect"].mean_ms)
+    assert set(pipe.timing_table()["track"]) == {"calls", "mean_ms", "fps"}
+    # tracker events are stamped with the pipeline's frame; analytics events follow them
+    kinds = [(e.kind, e.frame, e.timestamp, e.track_id) for e in sink.events]
+    assert kinds == [(TRACK_STARTED, 0, 0.0, 1), (TRACK_STARTED, 0, 0.0, 2), ("zone_entered", 2, 0.2, 1)]
+    # both tracks are still open at the end of the stream
+    assert [(e.kind, e.track_id, e.data) for e in sink.end_events] == [
+        (TRACK_ENDED, 1, {"reason": "end_of_stream"}), (TRACK_ENDED, 2, {"reason": "end_of_stream"})]
+    assert stats.events == {TRACK_STARTED: 2, "zone_entered": 1, TRACK_ENDED: 2}
+
+
+def test_detection_only_and_max_frames():
+    sink = RecordingSink()
+    pipe = Pipeline(iter(_frames(10, _two_boxes)), WhiteBoxDetector(), None, sinks=[sink])
+    stats = pipe.run(max_frames=4)
+    assert stats.frames == 4 and sink.frames == [0, 1, 2, 3] and sink.closed == 1
+    assert stats.track_ids == set() and stats.events == {}
+    assert stats.fps > 0
+
+
+def test_derived_lifecycle_for_a_tracker_without_events():
+    T, R = TrackState.TRACKING, TrackState.RECOVERY
+    script = {0: [(1, T)], 1: [(1, T), (2, T)], 2: [(1, R), (2, T)], 3: [(2, T)], 4: [(1, T)]}
+    sink = RecordingSink()
+    Pipeline(_frames(5), WhiteBoxDetector(), ScriptedTracker(script), sinks=[sink]).run()
+    got = [(e.kind, e.frame, e.track_id) for e in sink.events]
+    assert got == [
+        (TRACK_STARTED, 0, 1), (TRACK_STARTED, 1, 2), (TRACK_LOST, 2, 1),
+        (TRACK_RECOVERED, 4, 1), (TRACK_LOST, 4, 2),
+    ]
+    assert [(e.kind, e.frame, e.track_id) for e in sink.end_events] == [
+        (TRACK_ENDED, 4, 1), (TRACK_ENDED, 4, 2)]
+
+
+def test_sinks_closed_on_error_and_partial_outputs_valid(tmp_path):
+    rec = RecordingSink()
+    log = EventLog(tmp_path / "events.jsonl")
+    mot = MotTracksSink(tmp_path / "tracks.txt")
+    video = AnnotatedVideoSink(tmp_path / "video.avi", fps=10)
+    pipe = Pipeline(_frames(8, _two_boxes), WhiteBoxDetector(fail_at=5), OrderTracker(),
+                    sinks=[rec, log, mot, video])
+    with pytest.raises(SourceError, match="camera unplugged"):
+        pipe.run()
+    assert rec.closed == 1 and rec.frames == [0, 1, 2, 3, 4]
+    assert rec.end_events == []  # not an end of stream: no made-up track_ended
+    assert sorted(read_mot_tracks(tmp_path / "tracks.txt")) == [1, 2, 3, 4, 5]
+    assert [e.kind for e in read_events(tmp_path / "events.jsonl")] == [TRACK_STARTED] * 2
+    cap = cv2.VideoCapture(str(tmp_path / "video.avi"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    with pytest.raises(ConfigError, match="closed"):
+        pipe.process(_frames(1)[0])
+
+
+def test_ctrl_c_in_callback_closes_sinks():
+    rec = RecordingSink()
+    pipe = Pipeline(_frames(8, _two_boxes), WhiteBoxDetector(), OrderTracker(), sinks=[rec])
+
+    def interrupt(result):
+        if result.frame.index == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        pipe.run(on_frame=interrupt)
+    assert rec.closed == 1 and rec.frames == [0, 1, 2]
+
+
+def test_every_sink_is_closed_when_one_fails():
+    bad, good = RecordingSink(fail_on_close=True), RecordingSink()
+    pipe = Pipeline(_frames(3), WhiteBoxDetector(), sinks=[bad, good])
+    with pytest.raises(OSError, match="disk full"):
+        pipe.run()
+    assert bad.closed == good.closed == 1
+    pipe.close()  # idempotent
+    assert good.closed == 1
+
+
+def test_stages_are_checked():
+    with pytest.raises(ConfigError, match="detect"):
+        Pipeline([], object())
+    with pytest.raises(ConfigError, match="update"):
+        Pipeline([], WhiteBoxDetector(), tracker=object())
+    with pytest.raises(ConfigError, match="write"):
+        Pipeline([], WhiteBoxDetector(), sinks=[object()])
+    with pytest.raises(ConfigError, match="callable"):
+        Pipeline([], WhiteBoxDetector(), analytics=[3])
+    with pytest.raises(ConfigError, match="max_frames"):
+        Pipeline([], WhiteBoxDetector()).run(max_frames=-1)
+
+
+# --------------------------------------------------------------------------- sinks
+
+
+def test_event_log_round_trip_and_flush_per_frame(tmp_path):
+    path = tmp_path / "sub" / "events.jsonl"
+    log = EventLog(path)
+    frame = Frame(np.zeros((4, 4, 3), np.uint8), 7, 0.28)
+    box = np.array([1.5, 2, 3, 4], np.float32)
+    log.write(frame, Detections.empty(), [],
+              [Event(TRACK_LOST, 7, 0.28, 3, {"box": box, "n": np.int64(2), "bad": float("nan")})])
+    # flushed: readable before close
+    record = json.loads(path.read_text().splitlines()[0])
+    assert record == {"kind": TRACK_LOST, "frame": 7, "timestamp": 0.28, "track_id": 3,
+                      "data": {"box": [1.5, 2.0, 3.0, 4.0], "n": 2, "bad": None}}
+    log.write_events([Event(TRACK_ENDED, 9, 0.36, 3)])
+    log.close()
+    log.close()
+    events = read_events(path)
+    assert [e.kind for e in events] == [TRACK_LOST, TRACK_ENDED] and log.counts[TRACK_ENDED] == 1
+    with pytest.raises(SourceError, match="closed"):
+        log.log([])
+    path.write_text(path.read_text() + "not json\n")
+    with pytest.raises(DatasetError, match=r"events.jsonl:3"):
+        read_events(path)
+
+
+def test_event_log_unwritable_folder(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(SourceError, match="file"):
+        EventLog(blocker / "events.jsonl")
+
+
+def _track(tid: int, state: TrackState, box) -> Track:
+    return Track(tid, state, np.array(box, np.float32), np.zeros(2, np.float32), 0.9)
+
+
+def test_draw_tracks_styles_and_trails():
+    image = np.full((80, 120, 3), 40, np.uint8)
+    before = image.copy()
+    trails = Trails(length=30)
+    for x in range(10, 50, 4):
+        trails.update([_track(3, TrackState.TRACKING, [x, 40, x + 20, 60])])
+    tracks = [_track(3, TrackState.TRACKING, [46, 40, 66, 60]),
+              _track(4, TrackState.RECOVERY, [70, 5, 110, 35]),
+              _track(5, TrackState.DELETED, [0, 0, 30, 30])]
+    out = draw_tracks(image, tracks, trails, labels=False)
+    assert np.array_equal(image, before) and out.shape == image.shape
+
+    def is_colour(px, tid):
+        return np.all(np.abs(px.astype(int) - color_for(tid)) <= 40, axis=-1)
+
+    # solid box: the whole bottom edge between the corners; trail through past centres
+    assert is_colour(out[60, 48:64], 3).all()
+    assert is_colour(out[50, 22:28], 3).any()  # trail at y = 50 passes x = 20..56
+    # dashed box: its bottom edge alternates colour and background
+    edge = is_colour(out[35, 72:108], 4)
+    assert 0.3 < edge.mean() < 0.8
+    # deleted tracks are not drawn
+    assert not is_colour(out[0:30, 0:30], 5).any()
+    # gray input, labels on
+    gray = draw_tracks(np.zeros((40, 40), np.uint8), [_track(1, TrackState.LOCKING, [5, 5, 30, 30])])
+    assert gray.shape == (40, 40, 3) and gray.any()
+
+
+def test_trails_forget_old_tracks():
+    trails = Trails(length=3)
+    trails.update([_track(1, TrackState.TRACKING, [0, 0, 2, 2])])
+    for _ in range(3):
+        trails.update([])
+    assert 1 not in trails and len(trails) == 0
+    with pytest.raises(ValueError):
+        Trails(0)
+
+
+def test_annotated_video_has_every_frame(tmp_path):
+    sink = AnnotatedVideoSink(tmp_path / "a.mp4", fps=10, caption="test")
+    Pipeline(_frames(7, _two_boxes), WhiteBoxDetector(), OrderTracker(), sinks=[sink]).run()
+    cap = cv2.VideoCapture(str(tmp_path / "a.mp4"))
+    shapes = []
+    while True:
+        ok, img = cap.read()
+        if not ok:
+            break
+        shapes.append(img.shape)
+    assert shapes == [(48, 64, 3)] * 7

@@ -1,0 +1,587 @@
+"""MOTChallenge text files: detections, ground truth and tracker output (Milan et al., 2016).
+
+The MOTChallenge 2D format (Leal-Taixé et al., "MOTChallenge 2015", arXiv:1504.01942;
+Milan et al., "MOT16", arXiv:1603.00831) is one comma-separated line per box::
+
+    frame, id, bb_left, bb_top, bb_width, bb_height, conf, x, y, z
+
+with 1-based frame numbers.  Detection files use ``id = -1`` and ``conf`` = the
+detector score; ground-truth files use ``conf`` as the "considered" flag (0 = not
+evaluated); tracker files carry the track id and a confidence.  Inside livetrack
+boxes are ``xyxy`` float pixels, so readers convert ``x, y, w, h`` to
+``x1, y1, x2, y2`` and writers convert back.
+
+Readers validate every line and raise :class:`~livetrack.errors.DatasetError`
+with the file, the 1-based line number and the fix; an empty file is an empty
+result.  :func:`write_mot_tracks` writes atomically (temporary file, then
+``os.replace``); :class:`MotTrackWriter` streams a live run one frame at a time.
+
+A sequence folder in the MOTChallenge layout holds ``gt/gt.txt``, ``det/det.txt``
+and usually ``seqinfo.ini`` (``imWidth``, ``imHeight``, ``seqLength``);
+:func:`find_mot_sequences` lists them.
+"""
+
+from __future__ import annotations
+
+import configparser
+import os
+import tempfile
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from livetrack.errors import DatasetError
+from livetrack.types import Detections, Track
+
+#: Image size and length of the MOT15 training sequences whose detections are in the shared
+#: data (from their ``seqinfo.ini`` files), used when a sequence folder has no ``seqinfo.ini``.
+MOT15_SEQINFO: dict[str, tuple[int, int, int]] = {
+    "TUD-Campus": (640, 480, 71),
+    "KITTI-17": (1224, 370, 145),
+    "ADL-Rundle-8": (1920, 1080, 654),
+    "ETH-Pedcross2": (640, 480, 837),
+    "KITTI-13": (1242, 375, 340),
+    "ETH-Bahnhof": (640, 480, 1000),
+}
+
+Row = tuple[int, int, float, float, float, float, float]
+"""One tracker output row: ``frame, id, x, y, w, h, score`` (MOTChallenge convention)."""
+
+_FIX = {
+    "detections": "each line must be 'frame,-1,x,y,w,h,score,...' with frame >= 1 and w, h >= 0",
+    "ground truth": "each line must be 'frame,id,x,y,w,h,flag,...' with frame >= 1 and w, h >= 0",
+    "tracks": "each line must be 'frame,id,x,y,w,h,score,...' with frame >= 1, id >= 0, w, h >= 0",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class MotBoxes:
+    """Boxes of one frame read from a ground-truth or tracker file.
+
+    Attributes
+    ----------
+    ids : np.ndarray
+        ``(N,)`` int64 object / track ids.
+    xyxy : np.ndarray
+        ``(N, 4)`` float32 boxes ``x1, y1, x2, y2``.
+    score : np.ndarray
+        ``(N,)`` float32 seventh column: the tracker's confidence, or the ground
+        truth's "considered" flag (0 = not evaluated).
+    """
+
+    ids: np.ndarray
+    xyxy: np.ndarray
+    score: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @property
+    def xywh(self) -> np.ndarray:
+        """Boxes as ``x, y, w, h``."""
+        out = self.xyxy.copy()
+        out[:, 2:] -= out[:, :2]
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class MotSequence:
+    """One sequence folder in the MOTChallenge layout.
+
+    Attributes
+    ----------
+    name : str
+        Sequence name (the folder name, or ``seqinfo.ini``'s ``name``).
+    root : Path
+        The folder.
+    size : tuple[int, int] or None
+        ``(width, height)`` from ``seqinfo.ini`` or :data:`MOT15_SEQINFO`, else None.
+    length : int or None
+        Number of frames (``seqLength``), else None.
+    """
+
+    name: str
+    root: Path
+    size: tuple[int, int] | None
+    length: int | None
+
+    @property
+    def gt_path(self) -> Path:
+        """``<root>/gt/gt.txt`` (may not exist)."""
+        return self.root / "gt" / "gt.txt"
+
+    @property
+    def det_path(self) -> Path:
+        """``<root>/det/det.txt`` (may not exist)."""
+        return self.root / "det" / "det.txt"
+
+    @property
+    def has_gt(self) -> bool:
+        return self.gt_path.is_file()
+
+    def read_detections(self, *, min_score: float | None = None) -> dict[int, Detections]:
+        """The public detections of the sequence, see :func:`read_mot_detections`."""
+        return read_mot_detections(self.det_path, min_score=min_score)
+
+    def frames(self) -> range:
+        """1-based frame numbers ``1..length`` (length from seqinfo, else the last detection)."""
+        n = self.length
+        if n is None:
+            dets = read_mot_rows(self.det_path, kind="detections") if self.det_path.is_file() else None
+            n = int(dets[:, 0].max()) if dets is not None and len(dets) else 0
+        return range(1, n + 1)
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def _parse(path: str | Path, kind: str) -> np.ndarray:
+    """Validated ``(N, 7)`` float64 rows ``frame, id, x, y, w, h, conf`` of one file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise DatasetError(f"{p}: no such MOTChallenge {kind} file; check the path") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DatasetError(f"{p}: cannot read the {kind} file ({exc}); pass a MOTChallenge text file") from None
+    fix = _FIX[kind]
+    vals: list[list[float]] = []
+    linenos: list[int] = []
+    for lineno, line in enumerate(text.splitlines(), 1):
+        s = line.strip()
+        if not s:
+            continue
+        fields = s.split(",") if "," in s else s.split()
+        if len(fields) < 7:
+            raise DatasetError(f"{p}:{lineno}: {len(fields)} fields, expected at least 7; {fix}")
+        try:
+            vals.append([float(f) for f in fields[:7]])
+        except ValueError:
+            raise DatasetError(f"{p}:{lineno}: non-numeric field in {s[:60]!r}; {fix}") from None
+        linenos.append(lineno)
+    rows = np.array(vals, np.float64).reshape(-1, 7)
+    checks = (
+        (~np.isfinite(rows).all(axis=1), "a non-finite value"),
+        ((rows[:, 0] < 1) | (rows[:, 0] != np.round(rows[:, 0])), "a frame that is not an integer >= 1"),
+        ((rows[:, 4] < 0) | (rows[:, 5] < 0), "a negative box width or height"),
+        (
+            (rows[:, 1] != np.round(rows[:, 1])) | ((rows[:, 1] < 0) & (kind != "detections")),
+            "an id that is not an integer >= 0",
+        ),
+    )
+    for bad, what in checks:
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            line = text.splitlines()[linenos[i] - 1].strip()
+            raise DatasetError(f"{p}:{linenos[i]}: {what} in {line[:60]!r}; {fix}")
+    return rows
+
+
+def read_mot_rows(path: str | Path, *, kind: str = "tracks") -> np.ndarray:
+    """All rows of a MOTChallenge file as a ``(N, 7)`` float64 array.
+
+    Parameters
+    ----------
+    path : str or Path
+        The text file.
+    kind : {"tracks", "ground truth", "detections"}
+        What the file holds; sets the validation (tracks and ground truth need
+        integer ids >= 0) and the wording of errors.
+
+    Returns
+    -------
+    np.ndarray
+        Columns ``frame, id, x, y, w, h, conf`` (``x, y, w, h`` as in the file),
+        in file order.
+
+    Raises
+    ------
+    DatasetError
+        Missing file, or a malformed line (too few fields, non-numeric,
+        negative width/height, frame < 1).
+    """
+    if kind not in _FIX:
+        raise ValueError(f"kind must be one of {sorted(_FIX)}, got {kind!r}")
+    return _parse(path, kind)
+
+
+def _group_by_frame(rows: np.ndarray) -> Iterator[tuple[int, np.ndarray]]:
+    if not len(rows):
+        return
+    order = np.argsort(rows[:, 0], kind="stable")
+    rows = rows[order]
+    frames = rows[:, 0].astype(np.int64)
+    cuts = np.flatnonzero(np.diff(frames)) + 1
+    for chunk in np.split(rows, cuts):
+        yield int(chunk[0, 0]), chunk
+
+
+def _xyxy(chunk: np.ndarray) -> np.ndarray:
+    xyxy = chunk[:, 2:6].astype(np.float32)
+    xyxy[:, 2:] += xyxy[:, :2]
+    return xyxy
+
+
+def read_mot_detections(path: str | Path, *, min_score: float | None = None) -> dict[int, Detections]:
+    """Read a MOTChallenge detection file (``frame,-1,x,y,w,h,score,...``).
+
+    Parameters
+    ----------
+    path : str or Path
+        ``det/det.txt`` of a sequence.
+    min_score : float, optional
+        Keep detections with ``score >= min_score`` only.
+
+    Returns
+    -------
+    dict[int, Detections]
+        1-based frame number -> detections (``xyxy`` float32, ``score`` from
+        the seventh column, ``class_id`` 0), in ascending frame order.  Frames
+        without detections are absent: use ``dets.get(k, Detections.empty())``.
+
+    Raises
+    ------
+    DatasetError
+        Missing file or malformed line (the message names the line).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "det.txt"
+    >>> _ = f.write_text("1,-1,10,20,30,40,0.9,-1,-1,-1\\n")
+    >>> read_mot_detections(f)[1].xyxy.tolist()
+    [[10.0, 20.0, 40.0, 60.0]]
+    """
+    rows = _parse(path, "detections")
+    if min_score is not None:
+        rows = rows[rows[:, 6] >= min_score]
+    out: dict[int, Detections] = {}
+    for frame, chunk in _group_by_frame(rows):
+        n = len(chunk)
+        out[frame] = Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32), np.zeros(n, np.int32))
+    return out
+
+
+def _read_boxes(
+    path: str | Path, kind: str, keep: Callable[[np.ndarray], np.ndarray] | None = None
+) -> dict[int, MotBoxes]:
+    rows = _parse(path, kind)
+    if keep is not None:
+        rows = rows[keep(rows)]
+    return {
+        frame: MotBoxes(chunk[:, 1].astype(np.int64), _xyxy(chunk), chunk[:, 6].astype(np.float32))
+        for frame, chunk in _group_by_frame(rows)
+    }
+
+
+def read_mot_ground_truth(path: str | Path, *, evaluated_only: bool = True) -> dict[int, MotBoxes]:
+    """Read a MOTChallenge ground-truth file (``frame,id,x,y,w,h,flag,...``).
+
+    Parameters
+    ----------
+    path : str or Path
+        ``gt/gt.txt`` of a sequence.
+    evaluated_only : bool
+        Drop rows whose flag (seventh column) is 0, the boxes the benchmark does
+        not evaluate (as TrackEval does for MOT15).
+
+    Returns
+    -------
+    dict[int, MotBoxes]
+        1-based frame number -> ground-truth boxes (``score`` holds the flag).
+
+    Raises
+    ------
+    DatasetError
+        Missing file or malformed line.
+    """
+    return _read_boxes(path, "ground truth", (lambda r: r[:, 6] != 0) if evaluated_only else None)
+
+
+def read_mot_tracks(path: str | Path) -> dict[int, MotBoxes]:
+    """Read a tracker output file (``frame,id,x,y,w,h,score,...``).
+
+    Returns
+    -------
+    dict[int, MotBoxes]
+        1-based frame number -> tracked boxes with their ids and scores.
+
+    Raises
+    ------
+    DatasetError
+        Missing file or malformed line (ids must be integers >= 0).
+    """
+    return _read_boxes(path, "tracks")
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def track_rows(frame: int, tracks: Iterable[Track]) -> list[Row]:
+    """Rows ``frame, id, x, y, w, h, score`` of the tracks reported for one 1-based frame.
+
+    Examples
+    --------
+    >>> from livetrack.types import TrackState
+    >>> t = Track(3, TrackState.TRACKING, np.array([10, 20, 40, 60], np.float32), np.zeros(2), 0.5)
+    >>> track_rows(1, [t])
+    [(1, 3, 10.0, 20.0, 30.0, 40.0, 0.5)]
+    """
+    out: list[Row] = []
+    for t in tracks:
+        x1, y1, x2, y2 = (float(v) for v in np.asarray(t.xyxy, np.float64).reshape(4))
+        out.append((int(frame), int(t.id), x1, y1, x2 - x1, y2 - y1, float(t.score)))
+    return out
+
+
+def mot_rows_array(rows: Iterable[Sequence[float]] | np.ndarray, where: str = "rows") -> np.ndarray:
+    """Validate tracker rows and return them as a ``(N, 7)`` float64 array.
+
+    Parameters
+    ----------
+    rows : iterable of (frame, id, x, y, w, h, score) or ndarray (N, >=7)
+        Extra columns are dropped.
+    where : str
+        Named in the error message.
+
+    Raises
+    ------
+    DatasetError
+        Wrong shape, non-finite values, frame < 1 or not an integer, id < 0 or
+        not an integer, negative w or h.
+    """
+    arr = np.asarray(rows if isinstance(rows, np.ndarray) else list(rows), dtype=np.float64)
+    if arr.size == 0:
+        return np.zeros((0, 7), np.float64)
+    if arr.ndim != 2 or arr.shape[1] < 7:
+        raise DatasetError(
+            f"{where}: rows must be (frame, id, x, y, w, h, score), got an array of shape {arr.shape}"
+        )
+    arr = arr[:, :7]
+    bad = ~np.isfinite(arr).all(axis=1)
+    bad |= (arr[:, 0] < 1) | (arr[:, 0] != np.round(arr[:, 0]))
+    bad |= (arr[:, 1] < 0) | (arr[:, 1] != np.round(arr[:, 1]))
+    bad |= (arr[:, 4] < 0) | (arr[:, 5] < 0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise DatasetError(
+            f"{where}: row {i} = {arr[i].tolist()} is invalid; frames are integers >= 1, "
+            "ids integers >= 0, w and h >= 0, all finite"
+        )
+    return arr
+
+
+def _format(arr: np.ndarray) -> str:
+    if not len(arr):
+        return ""
+    lines = [
+        f"{int(r[0])},{int(r[1])},{r[2]:.3f},{r[3]:.3f},{r[4]:.3f},{r[5]:.3f},{r[6]:.6g},-1,-1,-1\n"
+        for r in arr
+    ]
+    return "".join(lines)
+
+
+def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndarray) -> Path:
+    """Write tracker output as ``frame,id,x,y,w,h,score,-1,-1,-1`` lines, atomically.
+
+    The text goes to a temporary file beside ``path`` that is moved into place
+    with ``os.replace``, so a reader never sees a partial file.  Rows are
+    written sorted by frame, then id.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file; parent folders are created.
+    rows : iterable of (frame, id, x, y, w, h, score) or ndarray (N, >=7)
+        1-based frames, MOTChallenge ``x, y, w, h`` boxes (see :func:`track_rows`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    DatasetError
+        An invalid row, or the file cannot be written.
+    """
+    p = Path(path)
+    arr = mot_rows_array(rows, f"writing {p}")
+    if len(arr):
+        arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    except OSError as exc:
+        raise DatasetError(f"{p}: cannot write the tracks file ({exc.strerror or exc}); choose another path") from None
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(_format(arr))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
+
+
+class MotTrackWriter:
+    """Stream tracker output to a MOTChallenge file, one frame at a time.
+
+    Each :meth:`write` appends that frame's rows and flushes, so a live run's
+    file is valid (whole frames only) at every moment and can be watched or
+    evaluated while the run goes on.  Use it as a context manager.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file; parent folders are created and an existing file is replaced.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "tracks.txt"
+    >>> with MotTrackWriter(out) as w:
+    ...     w.write_rows([(1, 1, 0, 0, 10, 10, 1.0)])
+    >>> out.read_text()
+    '1,1,0.000,0.000,10.000,10.000,1,-1,-1,-1\\n'
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.rows_written = 0
+        self.last_frame = 0
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = open(self.path, "w")  # noqa: SIM115 - closed by close()/__exit__
+        except OSError as exc:
+            raise DatasetError(
+                f"{self.path}: cannot write the tracks file ({exc.strerror or exc}); choose another path"
+            ) from None
+
+    def write(self, frame: int, tracks: Iterable[Track]) -> None:
+        """Append the tracks reported for 1-based ``frame`` and flush."""
+        self.write_rows(track_rows(frame, tracks))
+
+    def write_rows(self, rows: Iterable[Sequence[float]] | np.ndarray) -> None:
+        """Append rows ``frame, id, x, y, w, h, score`` and flush."""
+        if self._file.closed:
+            raise DatasetError(f"{self.path}: the track writer is closed; open a new MotTrackWriter")
+        arr = mot_rows_array(rows, f"writing {self.path}")
+        if not len(arr):
+            return
+        self._file.write(_format(arr))
+        self._file.flush()
+        self.rows_written += len(arr)
+        self.last_frame = max(self.last_frame, int(arr[:, 0].max()))
+
+    def close(self) -> None:
+        """Flush and close the file (idempotent)."""
+        if not self._file.closed:
+            self._file.close()
+
+    def __enter__(self) -> MotTrackWriter:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------- sequence folders
+
+
+def read_seqinfo(path: str | Path) -> dict[str, Any]:
+    """Parse a MOTChallenge ``seqinfo.ini``.
+
+    Returns
+    -------
+    dict
+        ``name`` (str), ``width``, ``height``, ``length`` (int) and ``fps``
+        (float or None).
+
+    Raises
+    ------
+    DatasetError
+        Missing ``[Sequence]`` section or ``imWidth``/``imHeight``/``seqLength``.
+    """
+    p = Path(path)
+    ini = configparser.ConfigParser()
+    try:
+        ini.read_string(p.read_text())
+        sec = ini["Sequence"]
+        info = {
+            "name": sec.get("name", p.parent.name),
+            "width": int(sec["imWidth"]),
+            "height": int(sec["imHeight"]),
+            "length": int(sec["seqLength"]),
+            "fps": float(sec["frameRate"]) if "frameRate" in sec else None,
+        }
+    except FileNotFoundError:
+        raise DatasetError(f"{p}: no such seqinfo.ini") from None
+    except (KeyError, ValueError, configparser.Error) as exc:
+        raise DatasetError(
+            f"{p}: malformed seqinfo.ini ({exc}); it needs [Sequence] with imWidth, imHeight, seqLength"
+        ) from None
+    if info["width"] < 1 or info["height"] < 1 or info["length"] < 1:
+        raise DatasetError(f"{p}: imWidth, imHeight and seqLength must be positive")
+    return info
+
+
+def open_mot_sequence(seq_dir: str | Path) -> MotSequence:
+    """Describe one MOTChallenge sequence folder (``gt/``, ``det/``, ``seqinfo.ini``).
+
+    Size and length come from ``seqinfo.ini`` when present, else from
+    :data:`MOT15_SEQINFO` for the MOT15 sequence names, else stay None.
+
+    Raises
+    ------
+    DatasetError
+        The folder does not exist, has neither ``gt/gt.txt`` nor
+        ``det/det.txt``, or has a malformed ``seqinfo.ini``.
+    """
+    root = Path(seq_dir)
+    if not root.is_dir():
+        raise DatasetError(f"{root}: no such MOTChallenge sequence folder")
+    if not (root / "gt" / "gt.txt").is_file() and not (root / "det" / "det.txt").is_file():
+        raise DatasetError(f"{root}: neither gt/gt.txt nor det/det.txt; is this a MOTChallenge sequence?")
+    ini = root / "seqinfo.ini"
+    if ini.is_file():
+        info = read_seqinfo(ini)
+        return MotSequence(root.name, root, (info["width"], info["height"]), info["length"])
+    known = MOT15_SEQINFO.get(root.name)
+    if known is not None:
+        return MotSequence(root.name, root, (known[0], known[1]), known[2])
+    return MotSequence(root.name, root, None, None)
+
+
+def find_mot_sequences(root: str | Path) -> list[MotSequence]:
+    """The sequence folders under a MOTChallenge split folder, sorted by name.
+
+    A sequence is a sub-folder holding ``gt/gt.txt`` or ``det/det.txt``; ``root``
+    itself counts when it is a sequence folder.
+
+    Raises
+    ------
+    DatasetError
+        ``root`` is missing or holds no sequence.
+    """
+    base = Path(root)
+    if not base.is_dir():
+        raise DatasetError(f"{base}: no such folder; pass a MOTChallenge folder with <SEQ>/gt/gt.txt")
+    if (base / "gt" / "gt.txt").is_file() or (base / "det" / "det.txt").is_file():
+        return [open_mot_sequence(base)]
+    seqs = [
+        open_mot_sequence(d)
+        for d in sorted(base.iterdir())
+        if d.is_dir() and ((d / "gt" / "gt.txt").is_file() or (d / "det" / "det.txt").is_file())
+    ]
+    if not seqs:
+        raise DatasetError(f"{base}: no <SEQ>/gt/gt.txt or <SEQ>/det/det.txt inside; is this a MOTChallenge folder?")
+    return seqs

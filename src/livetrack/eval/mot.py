@@ -82,7 +82,10 @@ class _SeqInput:
 def _trackeval():
     """Import TrackEval (the evaluation backend) or raise a one-line error."""
     try:
-        import trackeval
+        # Without pycocotools (TrackEval installed with --no-deps) its package
+        # import prints a note about the BURST dataset: keep it off stdout.
+        with contextlib.redirect_stdout(io.StringIO()):
+            import trackeval
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ConfigError(
             f"the MOT evaluation needs TrackEval ({exc}); install it with 'pip install trackeval'"

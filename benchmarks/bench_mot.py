@@ -42,9 +42,12 @@ def markdown(rows: list[dict]) -> str:
         return "-" if v is None else format(v, fmt)
 
     r0 = rows[0]
-    peers = ", ".join(f"{p} {r0[f'{p}_version']}" for p in ("motpy", "norfair") if r0[f"{p}_version"])
+    peers = ", ".join(
+        f"{p} {r0[f'{p}_version']}" for p in ("motpy", "norfair") if r0[f"{p}_version"]
+    )
     lines = [
-        f"`tracker.update` calls per second, median of {r0['repeats']} runs, one core of {cpu_name()}; "
+        f"`tracker.update` calls per second, median of {r0['repeats']} runs, "
+        f"one core of {cpu_name()}; "
         f"livetrack tracker `{r0['tracker']}`; peers {peers or 'not measured'}. "
         "Regenerate: `python benchmarks/bench_mot.py --write-readme`.",
         "",
@@ -53,7 +56,8 @@ def markdown(rows: list[dict]) -> str:
     ]
     for r in rows:
         lines.append(
-            f"| {r['workload']} | {r['frames']} | {r['detections_per_frame']:.1f} | {r['livetrack_ups']:.0f} | "
+            f"| {r['workload']} | {r['frames']} | {r['detections_per_frame']:.1f} | "
+            f"{r['livetrack_ups']:.0f} | "
             f"{cell(r['motpy_ups'], '.0f')} | {cell(r['ratio_to_motpy'], '.1f')} | "
             f"{cell(r['norfair_ups'], '.0f')} | {cell(r['ratio_to_norfair'], '.1f')} |"
         )
@@ -66,7 +70,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--tracker", default="kalman")
-    ap.add_argument("--json", action="store_true", help="one JSON object per row instead of the table")
+    ap.add_argument(
+        "--json", action="store_true", help="one JSON object per row instead of the table"
+    )
     ap.add_argument("--write-readme", action="store_true")
     args = ap.parse_args()
     rows = run_mot_bench(repeats=args.repeats, tracker=args.tracker)

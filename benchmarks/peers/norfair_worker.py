@@ -1,4 +1,4 @@
-"""Time norfair's Tracker.update on the MOT speed-benchmark workloads, inside the norfair virtualenv.
+"""Time norfair's Tracker.update on the MOT speed-benchmark workloads (norfair virtualenv).
 
 Usage: python norfair_worker.py WORKLOADS.npz REPEATS
 
@@ -30,7 +30,8 @@ def frames_of(data, name):
 
 def to_detections(frames):
     return [
-        [Detection(points=r[:4].reshape(2, 2), scores=np.array([r[4], r[4]])) for r in f] for f in frames
+        [Detection(points=r[:4].reshape(2, 2), scores=np.array([r[4], r[4]])) for r in f]
+        for f in frames
     ]
 
 

@@ -24,12 +24,18 @@ def test_synthetic_workload_is_seeded_and_has_misses_and_clutter():
     a = synthetic_workload(frames=200, seed=3)
     b = synthetic_workload(frames=200, seed=3)
     assert len(a) == 200 and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-    assert not all(np.array_equal(x, y) for x, y in zip(a, synthetic_workload(frames=200, seed=4), strict=True))
+    assert not all(
+        np.array_equal(x, y) for x, y in zip(a, synthetic_workload(frames=200, seed=4), strict=True)
+    )
     counts = np.array([len(f) for f in a])
     # 20 objects, 10 % missed, Poisson(1) false positives: about 19 per frame, not constant.
     assert 18.0 < counts.mean() < 20.0 and counts.min() < 20 < counts.max()
     boxes = np.vstack(a)
-    assert boxes.shape[1] == 5 and (boxes[:, 2] > boxes[:, 0]).all() and (boxes[:, 3] > boxes[:, 1]).all()
+    assert (
+        boxes.shape[1] == 5
+        and (boxes[:, 2] > boxes[:, 0]).all()
+        and (boxes[:, 3] > boxes[:, 1]).all()
+    )
     assert boxes[:, 4].min() >= 0.3 and boxes[:, 4].max() <= 1.0
 
 
@@ -52,7 +58,9 @@ def test_mot15_workloads_every_frame(shared_data):
 
 def test_run_rows_and_ratio(monkeypatch):
     monkeypatch.setattr(bench_mot, "norfair_python", lambda: None)  # the venv is optional
-    rows = run_mot_bench(repeats=1, workloads=["synthetic"], peers=["motpy", "norfair"], synthetic_frames=40)
+    rows = run_mot_bench(
+        repeats=1, workloads=["synthetic"], peers=["motpy", "norfair"], synthetic_frames=40
+    )
     assert [r["workload"] for r in rows] == ["synthetic-20"]
     r = rows[0]
     assert r["frames"] == 40 and r["livetrack_ups"] > 0
@@ -74,8 +82,24 @@ def test_command_json_and_errors(capsys, monkeypatch):
     monkeypatch.setattr(bench_mot, "norfair_python", lambda: None)
     p = argparse.ArgumentParser()
     add_arguments(p)
-    assert command(p.parse_args(["--workloads", "synthetic", "--peers", "none", "--repeats", "1",
-                                 "--frames", "20", "--json"])) == 0
+    assert (
+        command(
+            p.parse_args(
+                [
+                    "--workloads",
+                    "synthetic",
+                    "--peers",
+                    "none",
+                    "--repeats",
+                    "1",
+                    "--frames",
+                    "20",
+                    "--json",
+                ]
+            )
+        )
+        == 0
+    )
     rec = json.loads(capsys.readouterr().out.strip())
     assert rec["workload"] == "synthetic-20" and rec["motpy_ups"] is None
     with pytest.raises(ConfigError, match="unknown workload"):

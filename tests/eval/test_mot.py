@@ -83,7 +83,9 @@ def test_perfect_tracks_score_100_and_ids_need_not_match(tmp_path, tiny):
 def test_flag_zero_ground_truth_is_dropped_mot15_semantics(tmp_path):
     gt = tmp_path / "gt.txt"
     gt.write_text("1,1,0,0,10,10,1,-1,-1,-1\n1,2,50,50,10,10,0,-1,-1,-1\n")
-    on_ignored = write_mot_tracks(tmp_path / "a.txt", [(1, 1, 0, 0, 10, 10, 1), (1, 2, 50, 50, 10, 10, 1)])
+    on_ignored = write_mot_tracks(
+        tmp_path / "a.txt", [(1, 1, 0, 0, 10, 10, 1), (1, 2, 50, 50, 10, 10, 1)]
+    )
     r = evaluate_mot(gt, on_ignored, (100, 100))
     # MOT15 has no distractor removal: a box on a flag-0 object is a plain false positive.
     assert r["gt_dets"] == 1 and r["fp"] == 1 and r["mota"] == pytest.approx(0.0)
@@ -153,21 +155,31 @@ def test_folder_combined_is_trackeval_combination(tmp_path, tiny):
 def test_agrees_with_motmetrics_on_tud_campus(monkeypatch):
     mm = pytest.importorskip("motmetrics")
     if not hasattr(np, "asfarray"):  # motmetrics 1.4.0 calls np.asfarray, removed in numpy 2
-        monkeypatch.setattr(np, "asfarray", lambda a, dtype=np.float64: np.asarray(a, dtype), raising=False)
+        monkeypatch.setattr(
+            np, "asfarray", lambda a, dtype=np.float64: np.asarray(a, dtype), raising=False
+        )
     data = Path(os.path.dirname(mm.__file__)) / "data" / "TUD-Campus"
     gt, test = data / "gt.txt", data / "test.txt"
     ours = evaluate_mot(gt, test, (640, 480), name="TUD-Campus")
     acc = mm.utils.compare_to_groundtruth(
-        mm.io.loadtxt(gt, fmt="mot15-2D", min_confidence=1), mm.io.loadtxt(test, fmt="mot15-2D"),
-        "iou", distth=0.5,
+        mm.io.loadtxt(gt, fmt="mot15-2D", min_confidence=1),
+        mm.io.loadtxt(test, fmt="mot15-2D"),
+        "iou",
+        distth=0.5,
     )
-    ref = mm.metrics.create().compute(acc, metrics=["mota", "motp", "idf1", "num_switches"], name="x")
+    ref = mm.metrics.create().compute(
+        acc, metrics=["mota", "motp", "idf1", "num_switches"], name="x"
+    )
     assert ours["mota"] == pytest.approx(100 * ref["mota"].iloc[0], abs=0.5)
     assert ours["idf1"] == pytest.approx(100 * ref["idf1"].iloc[0], abs=0.5)
-    assert ours["motp"] == pytest.approx(100 * (1 - ref["motp"].iloc[0]), abs=0.5)  # distance vs IoU
+    assert ours["motp"] == pytest.approx(
+        100 * (1 - ref["motp"].iloc[0]), abs=0.5
+    )  # distance vs IoU
     assert ours["idsw"] == int(ref["num_switches"].iloc[0])
     # motmetrics' published values for this pair (its README): MOTA 52.6 %, IDF1 55.8 %.
-    assert ours["mota"] == pytest.approx(52.6, abs=0.1) and ours["idf1"] == pytest.approx(55.8, abs=0.1)
+    assert ours["mota"] == pytest.approx(52.6, abs=0.1) and ours["idf1"] == pytest.approx(
+        55.8, abs=0.1
+    )
 
 
 def test_kitti17_ground_truth_against_itself(shared_data, tmp_path):
@@ -182,3 +194,38 @@ def test_kitti17_ground_truth_against_itself(shared_data, tmp_path):
     assert r["gt_dets"] == len(considered) == 683
     res = evaluate_mot_folder(shared_data / "mot" / "mot15", lambda seq: considered)
     assert list(res) == ["KITTI-17", COMBINED] and res[COMBINED]["idf1"] == pytest.approx(100.0)
+
+
+def test_mot15_sequences_with_ground_truth(shared_data):
+    from livetrack.eval.mot import evaluate_mot15, mot15_sequences
+
+    root = shared_data / "mot" / "mot15"
+    seqs = {s.name: s for s in mot15_sequences(root)}
+    if "KITTI-17" not in seqs:
+        pytest.skip(f"MOT15 KITTI-17 ground truth not found under {root}")
+    pytest.importorskip("motmetrics")
+    assert set(seqs) == {"KITTI-17", "TUD-Campus"}
+    tud = seqs["TUD-Campus"]
+    assert tud.gt_path.parts[-3:] == ("data", "TUD-Campus", "gt.txt")  # inside motmetrics
+    assert tud.det_path.is_file() and tud.length == 71 and tud.size == (640, 480)
+
+    def considered(seq):
+        rows = read_mot_rows(seq.gt_path, kind="ground truth")
+        return rows[rows[:, 6] != 0]
+
+    res = evaluate_mot15(considered, data_root=root)
+    assert list(res) == ["KITTI-17", "TUD-Campus", COMBINED]
+    assert res[COMBINED]["hota"] == pytest.approx(100.0)
+    assert res[COMBINED]["gt_dets"] == 683 + 359
+
+    # Detections as tracks, one id per box: no association, so AssA is low, DetA is not.
+    def det_as_tracks(seq):
+        rows = read_mot_rows(seq.det_path, kind="detections")
+        rows[:, 1] = np.arange(1, len(rows) + 1)
+        return rows
+
+    only = evaluate_mot15(det_as_tracks, data_root=root, sequences=["TUD-Campus"])
+    assert list(only) == ["TUD-Campus", COMBINED]
+    assert only["TUD-Campus"]["assa"] < 10 < only["TUD-Campus"]["deta"]
+    with pytest.raises(DatasetError, match="ETH-Bahnhof"):
+        evaluate_mot15(considered, data_root=root, sequences=["ETH-Bahnhof"])

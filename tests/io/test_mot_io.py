@@ -127,7 +127,12 @@ def test_write_empty_and_array_rows(tmp_path):
 def test_write_rejects_bad_rows_and_keeps_old_file(tmp_path):
     target = write_mot_tracks(tmp_path / "t.txt", [(1, 1, 0, 0, 1, 1, 1)])
     before = target.read_text()
-    for bad in ([(0, 1, 0, 0, 1, 1, 1)], [(1, -2, 0, 0, 1, 1, 1)], [(1, 1, 0, 0, -1, 1, 1)], [(1, 2, 3)]):
+    for bad in (
+        [(0, 1, 0, 0, 1, 1, 1)],
+        [(1, -2, 0, 0, 1, 1, 1)],
+        [(1, 1, 0, 0, -1, 1, 1)],
+        [(1, 2, 3)],
+    ):
         with pytest.raises(DatasetError, match="writing"):
             write_mot_tracks(target, bad)
     assert target.read_text() == before
@@ -152,7 +157,9 @@ def _track(i: int, box: list[float], score: float = 0.9) -> Track:
 
 
 def test_track_rows_converts_xyxy_to_xywh():
-    assert track_rows(4, [_track(2, [10, 20, 40, 60], 0.5)]) == [(4, 2, 10.0, 20.0, 30.0, 40.0, 0.5)]
+    assert track_rows(4, [_track(2, [10, 20, 40, 60], 0.5)]) == [
+        (4, 2, 10.0, 20.0, 30.0, 40.0, 0.5)
+    ]
 
 
 def test_streaming_writer_flushes_each_frame(tmp_path):
@@ -179,7 +186,9 @@ def test_sequence_folder_and_seqinfo(tmp_path):
     (seq / "det").mkdir()
     (seq / "gt" / "gt.txt").write_text("1,1,0,0,10,10,1,-1,-1,-1\n")
     (seq / "det" / "det.txt").write_text("3,-1,0,0,10,10,0.9,-1,-1,-1\n")
-    (seq / "seqinfo.ini").write_text("[Sequence]\nname=SEQ-A\nimWidth=320\nimHeight=240\nseqLength=5\n")
+    (seq / "seqinfo.ini").write_text(
+        "[Sequence]\nname=SEQ-A\nimWidth=320\nimHeight=240\nseqLength=5\n"
+    )
     other = tmp_path / "KITTI-17" / "det"
     other.mkdir(parents=True)
     (other / "det.txt").write_text("1,-1,0,0,10,10,0.9,-1,-1,-1\n")

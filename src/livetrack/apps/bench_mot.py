@@ -1,4 +1,4 @@
-"""``livetrack bench mot``: updates per second of the multi-object tracker beside its peers, one core.
+"""``livetrack bench mot``: updates per second of the multi-object tracker and its peers, one core.
 
 Speed is ``tracker.update`` calls per second on the detections of each frame as
 given (no score filter applied by the benchmark), median of ``repeats`` runs of
@@ -73,7 +73,7 @@ def synthetic_workload(
     miss_rate: float = 0.1,
     false_positives: float = 1.0,
 ) -> Workload:
-    """Detections of ``n_objects`` boxes moving with constant velocity, with noise, misses and clutter.
+    """Detections of ``n_objects`` boxes moving at constant velocity, with noise, misses, clutter.
 
     Parameters
     ----------
@@ -202,7 +202,9 @@ def build_livetrack(tracker: str = "kalman") -> Any:
         from livetrack.track.multi import MultiTracker
 
         if tracker != "kalman":
-            raise ConfigError(f"tracker {tracker!r}: no tracker registry yet; use 'kalman'") from None
+            raise ConfigError(
+                f"tracker {tracker!r}: no tracker registry yet; use 'kalman'"
+            ) from None
         return MultiTracker()
     return TRACKERS.build(tracker)
 
@@ -264,10 +266,14 @@ def time_norfair(workloads: dict[str, Workload], repeats: int = 5) -> dict[str, 
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-        raise ConfigError(f"norfair worker failed ({tail[0][:200]}); rerun benchmarks/peers/setup_norfair.sh")
+        raise ConfigError(
+            f"norfair worker failed ({tail[0][:200]}); rerun benchmarks/peers/setup_norfair.sh"
+        )
     line = next((x for x in proc.stdout.splitlines() if x.startswith("NORFAIR_RESULT ")), None)
     if line is None:
-        raise ConfigError("norfair worker printed no result line; rerun benchmarks/peers/setup_norfair.sh")
+        raise ConfigError(
+            "norfair worker printed no result line; rerun benchmarks/peers/setup_norfair.sh"
+        )
     return json.loads(line.split(" ", 1)[1])
 
 
@@ -297,10 +303,14 @@ def run_mot_bench(
         raise ConfigError(f"repeats={repeats}: must be at least 1")
     unknown = set(workloads) - {"synthetic", "mot15"}
     if unknown:
-        raise ConfigError(f"unknown workload(s) {', '.join(sorted(unknown))}; choose synthetic, mot15")
+        raise ConfigError(
+            f"unknown workload(s) {', '.join(sorted(unknown))}; choose synthetic, mot15"
+        )
     bad = set(peers) - set(PEERS)
     if bad:
-        raise ConfigError(f"unknown peer(s) {', '.join(sorted(bad))}; choose from {', '.join(PEERS)}")
+        raise ConfigError(
+            f"unknown peer(s) {', '.join(sorted(bad))}; choose from {', '.join(PEERS)}"
+        )
     data: dict[str, Workload] = {}
     notes: list[str] = []
     if "synthetic" in workloads:
@@ -338,7 +348,10 @@ def run_mot_bench(
             agg[lib] = total / sum(len(data[n]) / times[n][lib] for n in mot15)
         times["mot15-all"] = agg
         data["mot15-all"] = [f for n in mot15 for f in data[n]]
-    versions = {"motpy": motpy_version() if use_motpy else None, "norfair": nf.get("norfair") if nf else None}
+    versions = {
+        "motpy": motpy_version() if use_motpy else None,
+        "norfair": nf.get("norfair") if nf else None,
+    }
     rows = []
     for name, t in times.items():
         frames = data[name]
@@ -385,17 +398,38 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``livetrack bench mot`` to ``p``."""
-    p.add_argument("--repeats", type=int, default=5, help="runs per tracker; the median is reported (default: 5)")
-    p.add_argument("--workloads", default="synthetic,mot15", help="comma-separated: synthetic, mot15 (default: both)")
-    p.add_argument("--peers", default="motpy,norfair", help="comma-separated peers, or 'none' (default: motpy,norfair)")
-    p.add_argument("--tracker", default="kalman", help="livetrack tracker registry name (default: kalman)")
-    p.add_argument("--frames", type=int, default=500, help="frames of the synthetic workload (default: 500)")
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        help="runs per tracker; the median is reported (default: 5)",
+    )
+    p.add_argument(
+        "--workloads",
+        default="synthetic,mot15",
+        help="comma-separated: synthetic, mot15 (default: both)",
+    )
+    p.add_argument(
+        "--peers",
+        default="motpy,norfair",
+        help="comma-separated peers, or 'none' (default: motpy,norfair)",
+    )
+    p.add_argument(
+        "--tracker", default="kalman", help="livetrack tracker registry name (default: kalman)"
+    )
+    p.add_argument(
+        "--frames", type=int, default=500, help="frames of the synthetic workload (default: 500)"
+    )
     p.add_argument("--json", action="store_true", help="one JSON object per row")
 
 
 def command(args: argparse.Namespace) -> int:
     """Run ``livetrack bench mot``; prints the table or JSON rows, returns the exit code."""
-    peers = [] if args.peers.strip().lower() == "none" else [s.strip() for s in args.peers.split(",") if s.strip()]
+    peers = (
+        []
+        if args.peers.strip().lower() == "none"
+        else [s.strip() for s in args.peers.split(",") if s.strip()]
+    )
     if args.frames < 1:
         raise ConfigError(f"--frames {args.frames}: must be at least 1")
     rows = run_mot_bench(

@@ -5,7 +5,9 @@ Two forms, both thin layers over :mod:`livetrack.eval.mot` (TrackEval):
 - one sequence: ``livetrack eval mot --gt GT_TXT --tracks TRACKS_TXT [--size WxH] [--json]``
 - a folder: ``livetrack eval mot --folder ROOT --tracks TRACKS_DIR [--size WxH]``, with
   ``ROOT/<SEQ>/gt/gt.txt`` and ``TRACKS_DIR/<SEQ>.txt``; prints every sequence and the
-  COMBINED row (TrackEval's combination over sequences).
+  COMBINED row (TrackEval's combination over sequences);
+- the MOT15 sequences that have ground truth here (KITTI-17 in the shared data,
+  TUD-Campus from the motmetrics package): ``livetrack eval mot --mot15 --tracks TRACKS_DIR``.
 
 Output is a plain table, or with ``--json`` one JSON object per row with the
 lower-case keys ``sequence, hota, deta, assa, loca, mota, motp, idf1, idp, idr,
@@ -22,26 +24,51 @@ from typing import Any
 from livetrack.errors import ConfigError
 
 _COLUMNS = (
-    ("hota", "HOTA", ".1f"), ("deta", "DetA", ".1f"), ("assa", "AssA", ".1f"),
-    ("mota", "MOTA", ".1f"), ("motp", "MOTP", ".1f"), ("idf1", "IDF1", ".1f"),
-    ("idsw", "IDSW", "d"), ("mt", "MT", "d"), ("ml", "ML", "d"),
-    ("fp", "FP", "d"), ("fn", "FN", "d"),
+    ("hota", "HOTA", ".1f"),
+    ("deta", "DetA", ".1f"),
+    ("assa", "AssA", ".1f"),
+    ("mota", "MOTA", ".1f"),
+    ("motp", "MOTP", ".1f"),
+    ("idf1", "IDF1", ".1f"),
+    ("idsw", "IDSW", "d"),
+    ("mt", "MT", "d"),
+    ("ml", "ML", "d"),
+    ("fp", "FP", "d"),
+    ("fn", "FN", "d"),
 )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``livetrack eval mot`` to ``p``."""
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--gt", metavar="GT_TXT", help="ground truth of one sequence (frame,id,x,y,w,h,flag,...)")
-    src.add_argument("--folder", metavar="ROOT", help="MOTChallenge folder with <SEQ>/gt/gt.txt")
-    p.add_argument(
-        "--tracks", required=True, metavar="TRACKS",
-        help="tracker output: a file with --gt, a folder of <SEQ>.txt with --folder",
+    src.add_argument(
+        "--gt", metavar="GT_TXT", help="ground truth of one sequence (frame,id,x,y,w,h,flag,...)"
     )
-    p.add_argument("--size", metavar="WxH", help="image size (default: seqinfo.ini or the MOT15 table)")
+    src.add_argument("--folder", metavar="ROOT", help="MOTChallenge folder with <SEQ>/gt/gt.txt")
+    src.add_argument(
+        "--mot15",
+        action="store_true",
+        help="the MOT15 sequences with ground truth (KITTI-17 from the shared data, "
+        "TUD-Campus from motmetrics)",
+    )
+    p.add_argument(
+        "--tracks",
+        required=True,
+        metavar="TRACKS",
+        help="tracker output: a file with --gt, a folder of <SEQ>.txt with --folder or --mot15",
+    )
+    p.add_argument(
+        "--size", metavar="WxH", help="image size (default: seqinfo.ini or the MOT15 table)"
+    )
     p.add_argument("--name", help="sequence name with --gt (default: <SEQ> of <SEQ>/gt/gt.txt)")
-    p.add_argument("--length", type=int, help="frames in the sequence with --gt (default: seqinfo.ini, else last frame)")
-    p.add_argument("--sequences", help="comma-separated subset of sequences with --folder")
+    p.add_argument(
+        "--length",
+        type=int,
+        help="frames in the sequence with --gt (default: seqinfo.ini, else last frame)",
+    )
+    p.add_argument(
+        "--sequences", help="comma-separated subset of sequences with --folder or --mot15"
+    )
     p.add_argument("--json", action="store_true", help="one JSON object per row")
 
 
@@ -51,29 +78,41 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     head = f"{'sequence':<{width}}" + "".join(f"{label:>7}" for _, label, _ in _COLUMNS)
     lines = [head]
     for r in rows:
-        lines.append(f"{r['sequence']:<{width}}" + "".join(f"{r[k]:>7{fmt}}" for k, _, fmt in _COLUMNS))
+        lines.append(
+            f"{r['sequence']:<{width}}" + "".join(f"{r[k]:>7{fmt}}" for k, _, fmt in _COLUMNS)
+        )
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> list[dict[str, Any]]:
     """Evaluate what ``args`` names and return the result rows (COMBINED last for a folder)."""
     from livetrack.cli import parse_size
-    from livetrack.eval.mot import evaluate_mot, evaluate_mot_folder
+    from livetrack.eval.mot import evaluate_mot, evaluate_mot15, evaluate_mot_folder
 
     size = parse_size(args.size) if getattr(args, "size", None) else None
-    if getattr(args, "folder", None):
+    folder, mot15 = getattr(args, "folder", None), getattr(args, "mot15", False)
+    if folder or mot15:
         if getattr(args, "name", None) or getattr(args, "length", None):
-            raise ConfigError("--name and --length apply to --gt only; with --folder use seqinfo.ini files")
-        subset = [s.strip() for s in args.sequences.split(",") if s.strip()] if getattr(args, "sequences", None) else None
-        return list(evaluate_mot_folder(args.folder, args.tracks, size=size, sequences=subset).values())
+            raise ConfigError(
+                "--name and --length apply to --gt only; with --folder use seqinfo.ini files"
+            )
+        text = getattr(args, "sequences", None)
+        subset = [s.strip() for s in text.split(",") if s.strip()] if text else None
+        if mot15:
+            if size is not None:
+                raise ConfigError("--size does not apply to --mot15: the MOT15 sizes are known")
+            return list(evaluate_mot15(args.tracks, sequences=subset).values())
+        return list(evaluate_mot_folder(folder, args.tracks, size=size, sequences=subset).values())
     if not getattr(args, "gt", None):
-        raise ConfigError("eval mot: pass --gt GT_TXT or --folder ROOT")
+        raise ConfigError("eval mot: pass --gt GT_TXT, --folder ROOT or --mot15")
     if getattr(args, "sequences", None):
-        raise ConfigError("--sequences applies to --folder only")
+        raise ConfigError("--sequences applies to --folder and --mot15 only")
     length = getattr(args, "length", None)
     if length is not None and length < 1:
         raise ConfigError(f"--length {length}: must be at least 1")
-    return [evaluate_mot(args.gt, args.tracks, size, name=getattr(args, "name", None), length=length)]
+    return [
+        evaluate_mot(args.gt, args.tracks, size, name=getattr(args, "name", None), length=length)
+    ]
 
 
 def command(args: argparse.Namespace) -> int:

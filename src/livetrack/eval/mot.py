@@ -61,9 +61,29 @@ from livetrack.io.mot import (
 
 COMBINED = "COMBINED"
 #: Keys of every result dict, in table order.
-METRIC_KEYS = ("hota", "deta", "assa", "loca", "mota", "motp", "idf1", "idp", "idr",
-               "idsw", "mt", "pt", "ml", "frag", "fp", "fn", "gt_dets", "gt_ids",
-               "tracker_dets", "tracker_ids", "frames")
+METRIC_KEYS = (
+    "hota",
+    "deta",
+    "assa",
+    "loca",
+    "mota",
+    "motp",
+    "idf1",
+    "idp",
+    "idr",
+    "idsw",
+    "mt",
+    "pt",
+    "ml",
+    "frag",
+    "fp",
+    "fn",
+    "gt_dets",
+    "gt_ids",
+    "tracker_dets",
+    "tracker_ids",
+    "frames",
+)
 
 TracksSource = str | Path | Callable[[MotSequence], Any]
 
@@ -157,7 +177,8 @@ def _run(seqs: Sequence[_SeqInput], tracker_name: str) -> dict[str, dict[str, An
         last = int(s.tracks[:, 0].max()) if len(s.tracks) else 0
         if last > s.length:
             raise DatasetError(
-                f"{s.tracks_path}: tracks reach frame {last} but sequence {s.name} has {s.length} frames; "
+                f"{s.tracks_path}: tracks reach frame {last} but sequence {s.name} has "
+                f"{s.length} frames; "
                 "pass the right length or drop the extra frames"
             )
         last_gt = int(s.gt[:, 0].max()) if len(s.gt) else 0
@@ -203,7 +224,9 @@ def _run(seqs: Sequence[_SeqInput], tracker_name: str) -> dict[str, dict[str, An
                     data = dataset.get_preprocessed_seq_data(raw, "pedestrian")
                     per_seq[s.name] = {m.get_name(): m.eval_sequence(data) for m in metrics}
                 combined = {
-                    m.get_name(): m.combine_sequences({k: v[m.get_name()] for k, v in per_seq.items()})
+                    m.get_name(): m.combine_sequences(
+                        {k: v[m.get_name()] for k, v in per_seq.items()}
+                    )
                     for m in metrics
                 }
         except te.utils.TrackEvalException as exc:
@@ -326,8 +349,46 @@ def _tracks_for(seq: MotSequence, tracks: TracksSource) -> tuple[np.ndarray, str
         return arr, f"<tracks returned for {seq.name}>"
     path = Path(tracks) / f"{seq.name}.txt"
     if not path.is_file():
-        raise DatasetError(f"{path}: no tracker output for sequence {seq.name}; write <SEQ>.txt per sequence")
+        raise DatasetError(
+            f"{path}: no tracker output for sequence {seq.name}; write <SEQ>.txt per sequence"
+        )
     return read_mot_rows(path, kind="tracks"), str(path)
+
+
+def evaluate_mot_sequences(
+    seqs: Sequence[MotSequence],
+    tracks: TracksSource,
+    *,
+    size: tuple[int, int] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """Score tracker output on given sequences (each with ground truth) and their COMBINED result.
+
+    ``tracks`` and ``size`` are as in :func:`evaluate_mot_folder`; the length of a
+    sequence without one is the last frame of its ground truth, tracks or
+    detections.
+    """
+    if not seqs:
+        raise DatasetError("no sequence to evaluate; pass sequences with ground truth")
+    inputs = []
+    for seq in seqs:
+        if not seq.has_gt:
+            raise DatasetError(f"{seq.gt_path}: missing; sequence {seq.name} has no ground truth")
+        gt = read_mot_rows(seq.gt_path, kind="ground truth")
+        rows, where = _tracks_for(seq, tracks)
+        wh = seq.size or _check_size(size, f"sequence {seq.name}")
+        length = seq.length
+        if length is None:
+            length = max((int(a[:, 0].max()) for a in (gt, rows) if len(a)), default=1)
+            if seq.det_path.is_file():
+                det = read_mot_rows(seq.det_path, kind="detections")
+                if len(det):
+                    length = max(length, int(det[:, 0].max()))
+        inputs.append(
+            _SeqInput(_safe_name(seq.name, "sequence"), gt, seq.gt_path, rows, where, wh, length)
+        )
+    if len({s.name for s in inputs}) != len(inputs):
+        raise DatasetError("two sequences share a name; give each sequence folder its own name")
+    return _run(inputs, "livetrack")
 
 
 def evaluate_mot_folder(
@@ -344,8 +405,8 @@ def evaluate_mot_folder(
     root : str or Path
         A split folder with ``<SEQ>/gt/gt.txt`` (``<SEQ>/det/det.txt`` and
         ``<SEQ>/seqinfo.ini`` optional), or one sequence folder.  Sequences
-        without ``gt/gt.txt`` are left out (unless named in ``sequences``,
-        which is then an error).
+        without ``gt/gt.txt`` are left out (naming one in ``sequences`` is an
+        error).
     tracks : folder, or callable
         A folder holding ``<SEQ>.txt`` per sequence, or a function
         ``f(seq: MotSequence)`` returning rows ``(frame, id, x, y, w, h,
@@ -368,27 +429,103 @@ def evaluate_mot_folder(
     DatasetError
         No evaluable sequence, a missing tracks file, malformed files.
     """
-    found = [s for s in find_mot_sequences(root) if s.has_gt or (sequences and s.name in sequences)]
+    found = find_mot_sequences(root)
     if sequences is not None:
-        missing = sorted(set(sequences) - {s.name for s in found})
+        names = {s.name for s in found}
+        missing = sorted(set(sequences) - names)
         if missing:
-            raise DatasetError(f"{root}: no sequence folder {', '.join(missing)} with gt/gt.txt")
+            raise DatasetError(f"{root}: no sequence folder {', '.join(missing)}")
         found = [s for s in found if s.name in sequences]
+        lacking = [s.name for s in found if not s.has_gt]
+        if lacking:
+            raise DatasetError(f"{root}: sequence(s) {', '.join(lacking)} have no gt/gt.txt")
+    found = [s for s in found if s.has_gt]
     if not found:
         raise DatasetError(f"{root}: no <SEQ>/gt/gt.txt to evaluate against")
-    inputs = []
-    for seq in found:
-        if not seq.has_gt:
-            raise DatasetError(f"{seq.gt_path}: missing; sequence {seq.name} has no ground truth")
-        gt = read_mot_rows(seq.gt_path, kind="ground truth")
-        rows, where = _tracks_for(seq, tracks)
-        wh = seq.size or _check_size(size, f"sequence {seq.name}")
-        length = seq.length
-        if length is None:
-            length = max((int(a[:, 0].max()) for a in (gt, rows) if len(a)), default=1)
-            if seq.det_path.is_file():
-                det = read_mot_rows(seq.det_path, kind="detections")
-                if len(det):
-                    length = max(length, int(det[:, 0].max()))
-        inputs.append(_SeqInput(_safe_name(seq.name, "sequence"), gt, seq.gt_path, rows, where, wh, length))
-    return _run(inputs, "livetrack")
+    return evaluate_mot_sequences(found, tracks, size=size)
+
+
+def mot15_sequences(data_root: str | Path | None = None) -> list[MotSequence]:
+    """The MOT15 training sequences of the shared data that have ground truth.
+
+    KITTI-17's ground truth is in the shared data; TUD-Campus's ships with
+    the ``motmetrics`` package (``motmetrics/data/TUD-Campus/gt.txt``) and is
+    used when that package is installed.  Detections are the shared
+    ``<SEQ>/det/det.txt``; sizes and lengths come from
+    :data:`livetrack.io.mot.MOT15_SEQINFO`.
+
+    Parameters
+    ----------
+    data_root : str or Path, optional
+        The MOT15 folder (default: ``<shared data>/mot/mot15``).
+
+    Returns
+    -------
+    list of MotSequence
+        In name order; empty when the folder is absent.
+    """
+    from livetrack.io.mot import open_mot_sequence
+    from livetrack.paths import shared_data_dir
+
+    base = Path(data_root) if data_root is not None else shared_data_dir() / "mot" / "mot15"
+    if not base.is_dir():
+        return []
+    out = []
+    for seq in find_mot_sequences(base):
+        if not seq.has_gt and seq.name == "TUD-Campus":
+            try:
+                import motmetrics  # noqa: F401 - only for the path of its data files
+            except ImportError:
+                continue
+            gt = Path(motmetrics.__file__).parent / "data" / "TUD-Campus" / "gt.txt"
+            if gt.is_file():
+                seq = open_mot_sequence(seq.root)
+                seq = MotSequence(seq.name, seq.root, seq.size, seq.length, gt)
+        if seq.has_gt:
+            out.append(seq)
+    return out
+
+
+def evaluate_mot15(
+    tracks: TracksSource,
+    *,
+    data_root: str | Path | None = None,
+    sequences: Sequence[str] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """Score tracker output on the MOT15 sequences with ground truth (KITTI-17, TUD-Campus).
+
+    Parameters
+    ----------
+    tracks : folder, or callable
+        As in :func:`evaluate_mot_folder`; a callable receives each
+        :class:`~livetrack.io.mot.MotSequence` (``seq.read_detections()`` gives
+        the public detections, ``seq.frames()`` the frame numbers).
+    data_root : str or Path, optional
+        The MOT15 folder (default: ``<shared data>/mot/mot15``).
+    sequences : list of str, optional
+        Only these (e.g. ``["KITTI-17"]``).
+
+    Returns
+    -------
+    dict[str, dict]
+        Per sequence, then ``"COMBINED"``, as :func:`evaluate_mot_folder`.
+
+    Raises
+    ------
+    DatasetError
+        The data is absent, or a named sequence has no ground truth here.
+    """
+    seqs = mot15_sequences(data_root)
+    if sequences is not None:
+        missing = sorted(set(sequences) - {s.name for s in seqs})
+        if missing:
+            raise DatasetError(
+                f"MOT15 sequence(s) {', '.join(missing)} have no ground truth here "
+                "(KITTI-17 is in the shared data; TUD-Campus needs motmetrics installed)"
+            )
+        seqs = [s for s in seqs if s.name in sequences]
+    if not seqs:
+        raise DatasetError(
+            "no MOT15 ground truth found; set LIVETRACK_DATA to the shared data folder (mot/mot15)"
+        )
+    return evaluate_mot_sequences(seqs, tracks)

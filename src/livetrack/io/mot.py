@@ -102,17 +102,21 @@ class MotSequence:
         ``(width, height)`` from ``seqinfo.ini`` or :data:`MOT15_SEQINFO`, else None.
     length : int or None
         Number of frames (``seqLength``), else None.
+    gt_file : Path or None
+        Ground truth kept outside the folder (e.g. the TUD-Campus file that
+        ships with motmetrics); None means ``<root>/gt/gt.txt``.
     """
 
     name: str
     root: Path
     size: tuple[int, int] | None
     length: int | None
+    gt_file: Path | None = None
 
     @property
     def gt_path(self) -> Path:
-        """``<root>/gt/gt.txt`` (may not exist)."""
-        return self.root / "gt" / "gt.txt"
+        """``gt_file``, else ``<root>/gt/gt.txt`` (may not exist)."""
+        return self.gt_file if self.gt_file is not None else self.root / "gt" / "gt.txt"
 
     @property
     def det_path(self) -> Path:
@@ -131,7 +135,9 @@ class MotSequence:
         """1-based frame numbers ``1..length`` (length from seqinfo, else the last detection)."""
         n = self.length
         if n is None:
-            dets = read_mot_rows(self.det_path, kind="detections") if self.det_path.is_file() else None
+            dets = (
+                read_mot_rows(self.det_path, kind="detections") if self.det_path.is_file() else None
+            )
             n = int(dets[:, 0].max()) if dets is not None and len(dets) else 0
         return range(1, n + 1)
 
@@ -147,7 +153,9 @@ def _parse(path: str | Path, kind: str) -> np.ndarray:
     except FileNotFoundError:
         raise DatasetError(f"{p}: no such MOTChallenge {kind} file; check the path") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise DatasetError(f"{p}: cannot read the {kind} file ({exc}); pass a MOTChallenge text file") from None
+        raise DatasetError(
+            f"{p}: cannot read the {kind} file ({exc}); pass a MOTChallenge text file"
+        ) from None
     fix = _FIX[kind]
     vals: list[list[float]] = []
     linenos: list[int] = []
@@ -166,7 +174,10 @@ def _parse(path: str | Path, kind: str) -> np.ndarray:
     rows = np.array(vals, np.float64).reshape(-1, 7)
     checks = (
         (~np.isfinite(rows).all(axis=1), "a non-finite value"),
-        ((rows[:, 0] < 1) | (rows[:, 0] != np.round(rows[:, 0])), "a frame that is not an integer >= 1"),
+        (
+            (rows[:, 0] < 1) | (rows[:, 0] != np.round(rows[:, 0])),
+            "a frame that is not an integer >= 1",
+        ),
         ((rows[:, 4] < 0) | (rows[:, 5] < 0), "a negative box width or height"),
         (
             (rows[:, 1] != np.round(rows[:, 1])) | ((rows[:, 1] < 0) & (kind != "detections")),
@@ -226,7 +237,9 @@ def _xyxy(chunk: np.ndarray) -> np.ndarray:
     return xyxy
 
 
-def read_mot_detections(path: str | Path, *, min_score: float | None = None) -> dict[int, Detections]:
+def read_mot_detections(
+    path: str | Path, *, min_score: float | None = None
+) -> dict[int, Detections]:
     """Read a MOTChallenge detection file (``frame,-1,x,y,w,h,score,...``).
 
     Parameters
@@ -359,7 +372,8 @@ def mot_rows_array(rows: Iterable[Sequence[float]] | np.ndarray, where: str = "r
         return np.zeros((0, 7), np.float64)
     if arr.ndim != 2 or arr.shape[1] < 7:
         raise DatasetError(
-            f"{where}: rows must be (frame, id, x, y, w, h, score), got an array of shape {arr.shape}"
+            f"{where}: rows must be (frame, id, x, y, w, h, score), "
+            f"got an array of shape {arr.shape}"
         )
     arr = arr[:, :7]
     bad = ~np.isfinite(arr).all(axis=1)
@@ -417,7 +431,9 @@ def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndar
         p.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     except OSError as exc:
-        raise DatasetError(f"{p}: cannot write the tracks file ({exc.strerror or exc}); choose another path") from None
+        raise DatasetError(
+            f"{p}: cannot write the tracks file ({exc.strerror or exc}); choose another path"
+        ) from None
     try:
         with os.fdopen(fd, "w") as f:
             f.write(_format(arr))
@@ -461,7 +477,8 @@ class MotTrackWriter:
             self._file = open(self.path, "w")  # noqa: SIM115 - closed by close()/__exit__
         except OSError as exc:
             raise DatasetError(
-                f"{self.path}: cannot write the tracks file ({exc.strerror or exc}); choose another path"
+                f"{self.path}: cannot write the tracks file ({exc.strerror or exc}); "
+                "choose another path"
             ) from None
 
     def write(self, frame: int, tracks: Iterable[Track]) -> None:
@@ -471,7 +488,9 @@ class MotTrackWriter:
     def write_rows(self, rows: Iterable[Sequence[float]] | np.ndarray) -> None:
         """Append rows ``frame, id, x, y, w, h, score`` and flush."""
         if self._file.closed:
-            raise DatasetError(f"{self.path}: the track writer is closed; open a new MotTrackWriter")
+            raise DatasetError(
+                f"{self.path}: the track writer is closed; open a new MotTrackWriter"
+            )
         arr = mot_rows_array(rows, f"writing {self.path}")
         if not len(arr):
             return
@@ -489,7 +508,10 @@ class MotTrackWriter:
         return self
 
     def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
     ) -> None:
         self.close()
 
@@ -527,7 +549,8 @@ def read_seqinfo(path: str | Path) -> dict[str, Any]:
         raise DatasetError(f"{p}: no such seqinfo.ini") from None
     except (KeyError, ValueError, configparser.Error) as exc:
         raise DatasetError(
-            f"{p}: malformed seqinfo.ini ({exc}); it needs [Sequence] with imWidth, imHeight, seqLength"
+            f"{p}: malformed seqinfo.ini ({exc}); "
+            "it needs [Sequence] with imWidth, imHeight, seqLength"
         ) from None
     if info["width"] < 1 or info["height"] < 1 or info["length"] < 1:
         raise DatasetError(f"{p}: imWidth, imHeight and seqLength must be positive")
@@ -550,7 +573,9 @@ def open_mot_sequence(seq_dir: str | Path) -> MotSequence:
     if not root.is_dir():
         raise DatasetError(f"{root}: no such MOTChallenge sequence folder")
     if not (root / "gt" / "gt.txt").is_file() and not (root / "det" / "det.txt").is_file():
-        raise DatasetError(f"{root}: neither gt/gt.txt nor det/det.txt; is this a MOTChallenge sequence?")
+        raise DatasetError(
+            f"{root}: neither gt/gt.txt nor det/det.txt; is this a MOTChallenge sequence?"
+        )
     ini = root / "seqinfo.ini"
     if ini.is_file():
         info = read_seqinfo(ini)
@@ -574,7 +599,9 @@ def find_mot_sequences(root: str | Path) -> list[MotSequence]:
     """
     base = Path(root)
     if not base.is_dir():
-        raise DatasetError(f"{base}: no such folder; pass a MOTChallenge folder with <SEQ>/gt/gt.txt")
+        raise DatasetError(
+            f"{base}: no such folder; pass a MOTChallenge folder with <SEQ>/gt/gt.txt"
+        )
     if (base / "gt" / "gt.txt").is_file() or (base / "det" / "det.txt").is_file():
         return [open_mot_sequence(base)]
     seqs = [
@@ -583,5 +610,8 @@ def find_mot_sequences(root: str | Path) -> list[MotSequence]:
         if d.is_dir() and ((d / "gt" / "gt.txt").is_file() or (d / "det" / "det.txt").is_file())
     ]
     if not seqs:
-        raise DatasetError(f"{base}: no <SEQ>/gt/gt.txt or <SEQ>/det/det.txt inside; is this a MOTChallenge folder?")
+        raise DatasetError(
+            f"{base}: no <SEQ>/gt/gt.txt or <SEQ>/det/det.txt inside; "
+            "is this a MOTChallenge folder?"
+        )
     return seqs

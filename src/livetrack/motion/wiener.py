@@ -56,12 +56,13 @@ def autocorrelation(history: np.ndarray, order: int) -> tuple[np.ndarray, np.nda
         ``(order + 1, ...)`` with ``r[k] = sum_t x_t x_{t-k} / n`` of the mean-removed samples.
     """
     n = history.shape[0]
-    mean = history.mean(axis=0, dtype=np.float64).astype(np.float32)
-    x = history - mean
-    r = np.empty((order + 1,) + history.shape[1:], np.float32)
+    mean = history.mean(axis=0, dtype=np.float64).astype(history.dtype)
+    x = (history - mean).reshape(n, -1)
+    r = np.empty((order + 1, x.shape[1]), history.dtype)
     for k in range(order + 1):
-        r[k] = np.einsum("i...,i...->...", x[k:], x[: n - k]) / np.float32(n)
-    return mean, r
+        r[k] = np.einsum("ij,ij->j", x[k:], x[: n - k])
+    r /= n
+    return mean, r.reshape((order + 1,) + history.shape[1:])
 
 
 def levinson_durbin(r: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -135,7 +136,7 @@ class WienerPredictor(BackgroundModel):
         self,
         order: int = 8,
         window: int = 50,
-        refresh: int = 25,
+        refresh: int = 50,
         k: float = 4.0,
         min_sigma: float = 4.0,
         max_sigma: float = 40.0,
@@ -173,6 +174,7 @@ class WienerPredictor(BackgroundModel):
         self._since_fit = 0
         self._coef: np.ndarray | None = None  # (order, H, W[, C])
         self._mean: np.ndarray | None = None
+        self._intercept: np.ndarray | None = None
         self._sigma: np.ndarray | None = None
         self._fg_run: np.ndarray | None = None
 
@@ -197,6 +199,7 @@ class WienerPredictor(BackgroundModel):
         coef, error = levinson_durbin(r, self.order)
         self._coef = coef.astype(np.float32)
         self._mean = mean
+        self._intercept = mean * (np.float32(1.0) - self._coef.sum(axis=0))
         self._sigma = np.clip(np.sqrt(np.maximum(error, 0.0)), self.min_sigma, self.max_sigma).astype(np.float32)
         self._since_fit = 0
 
@@ -216,9 +219,13 @@ class WienerPredictor(BackgroundModel):
         if self._coef is None or self._mean is None or self._sigma is None:
             last = self._last(1)
             return last.copy(), np.full(last.shape, self.max_sigma / 2, np.float32)
-        pred = self._mean.copy()
+        # mu + sum_j a_j (x_{t-j} - mu) = mu (1 - sum_j a_j) + sum_j a_j x_{t-j}
+        assert self._intercept is not None
+        pred = self._intercept.copy()
+        term = np.empty_like(pred)
         for j in range(1, self.order + 1):
-            pred += self._coef[j - 1] * (self._last(j) - self._mean)
+            np.multiply(self._coef[j - 1], self._last(j), out=term)
+            pred += term
         return pred, self._sigma
 
     def _apply(self, image: np.ndarray) -> np.ndarray:

@@ -198,7 +198,9 @@ def build_livetrack(tracker: str = "kalman") -> Any:
     """livetrack's multi-object tracker from the registry (``MultiTracker()`` if none yet)."""
     try:
         from livetrack.track.registry import TRACKERS
-    except ImportError:
+    except ModuleNotFoundError as exc:
+        if exc.name != "livetrack.track.registry":
+            raise
         from livetrack.track.multi import MultiTracker
 
         if tracker != "kalman":

@@ -5,9 +5,10 @@ Milan et al., "MOT16", arXiv:1603.00831) is one comma-separated line per box::
 
     frame, id, bb_left, bb_top, bb_width, bb_height, conf, x, y, z
 
-with 1-based frame numbers.  Detection files use ``id = -1`` and ``conf`` = the
-detector score; ground-truth files use ``conf`` as the "considered" flag (0 = not
-evaluated); tracker files carry the track id and a confidence.  Inside livetrack
+with 1-based frame numbers (whitespace-separated files are read too).  Detection
+files use ``id = -1`` and ``conf`` = the detector score; ground-truth files use
+``conf`` as the "considered" flag (0 = not evaluated); tracker files carry the
+track id and a confidence.  Inside livetrack
 boxes are ``xyxy`` float pixels, so readers convert ``x, y, w, h`` to
 ``x1, y1, x2, y2`` and writers convert back.
 

@@ -48,13 +48,16 @@ def _run(seq_dir: str, name: str, option: str) -> tuple[CdnetResult, object]:
     return evaluate_sequence(seq_dir, model, max_frames=FRAMES), model
 
 
-@pytest.mark.parametrize(("name", "option"), list(FLOORS), ids=[f"{n}{'+' + o if o else ''}" for n, o in FLOORS])
+@pytest.mark.parametrize(
+    ("name", "option"), list(FLOORS), ids=[f"{n}{'+' + o if o else ''}" for n, o in FLOORS]
+)
 def test_f_measure_floor_on_highway(highway_dir: Path, name: str, option: str):
     result, _ = _run(str(highway_dir), name, option)
     floor = FLOORS[(name, option)]
     assert result.tp + result.fn > 0, "no ground-truth foreground in the scored frames"
     assert result.f_measure >= floor, (
-        f"{name} {option}: F = {result.f_measure:.3f} < {floor} on the first {FRAMES} highway frames "
+        f"{name} {option}: F = {result.f_measure:.3f} < {floor} "
+        f"on the first {FRAMES} highway frames "
         f"(P = {result.precision:.3f}, R = {result.recall:.3f})"
     )
 

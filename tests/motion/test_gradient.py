@@ -1,4 +1,4 @@
-"""Tests of livetrack.motion.gradient (gradient model, colour-gradient fusion of Javed et al. 2002)."""
+"""Tests of livetrack.motion.gradient: gradient model and colour-gradient fusion (Javed 2002)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def _scores(model, illumination: str, start: int = CHANGE - 10) -> dict[str, flo
     return {"precision": p, "recall": r, "f": 2 * p * r / max(p + r, 1e-12)}
 
 
-# -- pure functions ---------------------------------------------------------------------------------
+# -- pure functions ------------------------------------------------------------
 
 
 def test_gradient_confidence_magnitude_and_orientation_ramps():
@@ -51,7 +51,9 @@ def test_gradient_confidence_magnitude_and_orientation_ramps():
     assert gradient_confidence(7 * one, 0 * one, 4 * one, 0 * one, one)[0, 0] == pytest.approx(50.0)
     # same magnitude 10, rotated by 45 degrees, ramp 30..60 -> 50
     c, s = 10 * np.cos(np.pi / 4), 10 * np.sin(np.pi / 4)
-    assert gradient_confidence(c * one, s * one, 10 * one, 0 * one, one)[0, 0] == pytest.approx(50.0, abs=1e-3)
+    assert gradient_confidence(c * one, s * one, 10 * one, 0 * one, one)[0, 0] == pytest.approx(
+        50.0, abs=1e-3
+    )
     # a weak gradient (below min_magnitude sigmas) has no orientation: rotation does not count
     assert gradient_confidence(0 * one, 2 * one, 2 * one, 0 * one, one)[0, 0] == 0.0
 
@@ -69,7 +71,9 @@ def test_log_domain_gradient_ignores_a_global_gain():
     image = np.clip(rng.normal(120, 30, (40, 40)), 60, 180).astype(np.uint8)
     bright = np.clip(image * 1.3, 0, 255).astype(np.uint8)
     strong = np.hypot(*sobel_gradient(image, log_domain=False)) > 10
-    ratio_log = np.hypot(*sobel_gradient(bright)) / np.maximum(np.hypot(*sobel_gradient(image)), 1e-6)
+    ratio_log = np.hypot(*sobel_gradient(bright)) / np.maximum(
+        np.hypot(*sobel_gradient(image)), 1e-6
+    )
     ratio_lin = np.hypot(*sobel_gradient(bright, log_domain=False)) / np.maximum(
         np.hypot(*sobel_gradient(image, log_domain=False)), 1e-6
     )
@@ -90,7 +94,7 @@ def test_fuse_keeps_regions_outlined_by_gradient_change_and_rejects_the_rest():
     assert rejected[35:55, 30:55].all() and not rejected[10:20, 10:20].any()
 
 
-# -- GradientModel ----------------------------------------------------------------------------------
+# -- GradientModel ------------------------------------------------------------
 
 
 def test_gradient_model_on_a_plain_scene():
@@ -108,7 +112,7 @@ def test_gradient_model_is_insensitive_to_global_illumination_change(illuminatio
     assert linear["precision"] < 0.45  # measured 0.20 (sudden), 0.34 (gradual)
 
 
-# -- ColorGradientFusion ----------------------------------------------------------------------------
+# -- ColorGradientFusion ------------------------------------------------------
 
 
 def test_fusion_on_a_plain_scene_is_as_good_as_colour_alone():
@@ -121,7 +125,9 @@ def test_fusion_on_a_plain_scene_is_as_good_as_colour_alone():
     ("illumination", "f_floor", "recall_floor"),
     [("sudden", 0.94, 0.95), ("gradual", 0.88, 0.93)],  # measured F 0.970, 0.907; R 0.983, 0.954
 )
-def test_fusion_survives_illumination_change_where_colour_alone_fails(illumination, f_floor, recall_floor):
+def test_fusion_survives_illumination_change_where_colour_alone_fails(
+    illumination, f_floor, recall_floor
+):
     fusion = _scores(ColorGradientFusion(), illumination)
     colour = _scores(RunningGaussian(), illumination)
     assert fusion["f"] >= f_floor

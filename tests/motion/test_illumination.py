@@ -21,7 +21,11 @@ CHANGE = 80
 @cache
 def _frames(illumination: str, gain: float) -> tuple:
     scene = SyntheticScene(
-        n_frames=140, seed=3, illumination=illumination, illumination_frame=CHANGE, illumination_gain=gain
+        n_frames=140,
+        seed=3,
+        illumination=illumination,
+        illumination_frame=CHANGE,
+        illumination_gain=gain,
     )
     return tuple(scene.render(i) for i in range(len(scene)))
 

@@ -24,7 +24,7 @@ def _precision_recall(model, scene: SyntheticScene, start: int, stop: int | None
     return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
 
 
-# -- the confidence ramp, hand-computed -----------------------------------------------------------
+# -- the confidence ramp, hand-computed ------------------------------------------
 
 
 def test_ramp_is_zero_below_m_linear_between_and_100_above_M():
@@ -82,7 +82,7 @@ def test_model_confidence_map_uses_the_model_and_does_not_learn():
         model.confidence_map(np.zeros((3, 3, 3), np.uint8))
 
 
-# -- the model --------------------------------------------------------------------------------------
+# -- the model ------------------------------------------------------------
 
 
 def test_running_mean_and_variance_follow_the_update_rule():
@@ -153,8 +153,14 @@ def test_background_errors_and_reset():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(alpha=0.0), dict(low=4.0, high=2.0), dict(threshold=100.0), dict(min_sigma=0.0),
-     dict(foreground_rate=2.0), dict(median_size=2)],
+    [
+        dict(alpha=0.0),
+        dict(low=4.0, high=2.0),
+        dict(threshold=100.0),
+        dict(min_sigma=0.0),
+        dict(foreground_rate=2.0),
+        dict(median_size=2),
+    ],
 )
 def test_invalid_parameters_raise_config_error(kwargs):
     with pytest.raises(ConfigError):

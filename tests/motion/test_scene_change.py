@@ -58,12 +58,18 @@ def test_cut_is_reported_at_the_cut_frame_only(measure):
 
 @pytest.mark.parametrize("measure", ["histogram", "pixels"])
 def test_sudden_lighting_jump_is_reported_as_a_cut(measure):
-    assert _cuts(GlobalDifference(measure), _frames(illumination="sudden", illumination_frame=CUT)) == [CUT]
+    assert _cuts(
+        GlobalDifference(measure), _frames(illumination="sudden", illumination_frame=CUT)
+    ) == [CUT]
 
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(n_objects=8, shadows=True), dict(illumination="gradual", illumination_frame=CUT), dict(jitter=1.0)],
+    [
+        dict(n_objects=8, shadows=True),
+        dict(illumination="gradual", illumination_frame=CUT),
+        dict(jitter=1.0),
+    ],
 )
 def test_no_cut_for_moving_objects_gradual_light_or_shake(kwargs):
     detector = GlobalDifference()
@@ -77,7 +83,8 @@ def test_no_cut_for_moving_objects_gradual_light_or_shake(kwargs):
 
 def _false_positives(model, frames) -> list[int]:
     return [
-        int(np.count_nonzero((model.apply(image) == FOREGROUND) & ~truth.mask)) for image, truth in frames
+        int(np.count_nonzero((model.apply(image) == FOREGROUND) & ~truth.mask))
+        for image, truth in frames
     ]
 
 
@@ -87,7 +94,10 @@ def test_scene_cut_reset_recovers_a_clean_mask_after_the_cut():
     masks = [model.apply(image) for image, _ in frames]
     assert model.cuts == [CUT]
     assert not masks[CUT].any()  # the cut frame itself: all background
-    fp = [np.count_nonzero((m == FOREGROUND) & ~t.mask) for m, (_, t) in zip(masks, frames, strict=True)]
+    fp = [
+        np.count_nonzero((m == FOREGROUND) & ~t.mask)
+        for m, (_, t) in zip(masks, frames, strict=True)
+    ]
     # measured: ~300 false-positive pixels (ghosts of the objects in the cut frame) for the
     # first 9 frames of the RunningGaussian warm-up, 0 from 11 frames after the cut on
     assert max(fp[CUT + 30 :]) < 0.001 * masks[0].size

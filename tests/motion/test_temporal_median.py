@@ -100,7 +100,8 @@ def test_background_errors_and_reset():
 
 
 @pytest.mark.parametrize(
-    "kwargs", [dict(step=0.0), dict(threshold=300.0), dict(k=0.0), dict(mad_step=-1.0), dict(median_size=4)]
+    "kwargs",
+    [dict(step=0.0), dict(threshold=300.0), dict(k=0.0), dict(mad_step=-1.0), dict(median_size=4)],
 )
 def test_invalid_parameters_raise_config_error(kwargs):
     with pytest.raises(ConfigError):

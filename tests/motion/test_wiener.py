@@ -58,7 +58,9 @@ def _flicker(n: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Pixels that oscillate with period 8 frames (amplitude 30) plus noise, phase varying in x."""
     phase = np.linspace(0, np.pi, 32)[None, :].repeat(24, 0)
     return [
-        np.clip(120 + 30 * np.sin(2 * np.pi * t / 8 + phase) + rng.normal(0, 1, phase.shape), 0, 255).astype(np.uint8)
+        np.clip(
+            120 + 30 * np.sin(2 * np.pi * t / 8 + phase) + rng.normal(0, 1, phase.shape), 0, 255
+        ).astype(np.uint8)
         for t in range(n)
     ]
 
@@ -135,8 +137,15 @@ def test_errors_and_reset():
 
 @pytest.mark.parametrize(
     "kwargs",
-    [dict(order=0), dict(order=10, window=20), dict(refresh=0), dict(k=0.0),
-     dict(min_sigma=5.0, max_sigma=4.0), dict(absorb_frames=-1), dict(median_size=2)],
+    [
+        dict(order=0),
+        dict(order=10, window=20),
+        dict(refresh=0),
+        dict(k=0.0),
+        dict(min_sigma=5.0, max_sigma=4.0),
+        dict(absorb_frames=-1),
+        dict(median_size=2),
+    ],
 )
 def test_invalid_parameters_raise_config_error(kwargs):
     with pytest.raises(ConfigError):

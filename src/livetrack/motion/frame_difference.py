@@ -56,7 +56,9 @@ def _check_common(who: str, threshold: float, median_size: int) -> None:
     if not 0 <= threshold < 255:
         raise ConfigError(f"{who}: threshold={threshold} is outside [0, 255); use e.g. 20")
     if median_size < 0 or (median_size > 1 and median_size % 2 == 0):
-        raise ConfigError(f"{who}: median_size={median_size} must be 0, 1 or an odd size such as 3 or 5")
+        raise ConfigError(
+            f"{who}: median_size={median_size} must be 0, 1 or an odd size such as 3 or 5"
+        )
 
 
 def _clean(mask: np.ndarray, median_size: int) -> np.ndarray:
@@ -142,11 +144,15 @@ class ThreeFrameDifference(BackgroundModel):
 
     name = "framediff3"
 
-    def __init__(self, threshold: float = 8.0, align: str = "current", median_size: int = 5) -> None:
+    def __init__(
+        self, threshold: float = 8.0, align: str = "current", median_size: int = 5
+    ) -> None:
         super().__init__()
         _check_common(type(self).__name__, threshold, median_size)
         if align not in ("current", "middle"):
-            raise ConfigError(f"{type(self).__name__}: align={align!r} is unknown; use 'current' or 'middle'")
+            raise ConfigError(
+                f"{type(self).__name__}: align={align!r} is unknown; use 'current' or 'middle'"
+            )
         self.threshold = float(threshold)
         self.align = align
         self.median_size = int(median_size)

@@ -22,8 +22,8 @@ model is insensitive to a global brightness change; new or moved edges
 confidence map (:mod:`livetrack.motion.running_gaussian`) proposes foreground
 regions; a region is kept when enough of its boundary is supported by gradient
 change (a real object brings its outline with it, a brightness change does
-not), and inside a rejected region only pixels next to gradient change
-remain foreground.  Both models learn from the fused mask, so a region
+not), and inside a rejected region only the areas outlined by gradient
+change remain foreground.  Both models learn from the fused mask, so a region
 rejected as a lighting change is re-learned by the colour model.
 
 References
@@ -46,7 +46,9 @@ _LOG_SCALE = np.float32(100.0)  # 100 * ln(I + 10): slope ~1 grey level per leve
 _LOG_OFFSET = np.float32(10.0)
 
 
-def sobel_gradient(image: np.ndarray, smooth: float = 0.0, log_domain: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def sobel_gradient(
+    image: np.ndarray, smooth: float = 0.0, log_domain: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Sobel gradient ``(g_x, g_y)`` of the grey (optionally log) image, float32.
 
     Parameters
@@ -221,7 +223,9 @@ class GradientModel(BackgroundModel):
         if not 0 <= threshold < 100:
             raise ConfigError(f"{who}: threshold={threshold} must be in [0, 100)")
         if not 0 < min_sigma <= max_sigma or smooth < 0 or min_magnitude < 0:
-            raise ConfigError(f"{who}: need 0 < min_sigma <= max_sigma, smooth >= 0 and min_magnitude >= 0")
+            raise ConfigError(
+                f"{who}: need 0 < min_sigma <= max_sigma, smooth >= 0 and min_magnitude >= 0"
+            )
         if not 0 <= foreground_rate <= 1:
             raise ConfigError(f"{who}: foreground_rate={foreground_rate} must be in [0, 1]")
         _check_mask_size(who, "median_size", median_size)
@@ -259,8 +263,16 @@ class GradientModel(BackgroundModel):
     def _confidence(self, gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
         assert self._mx is not None and self._my is not None and self._var is not None
         return gradient_confidence(
-            gx, gy, self._mx, self._my, np.sqrt(self._var),
-            self.low, self.high, self.angle_low, self.angle_high, self.min_magnitude,
+            gx,
+            gy,
+            self._mx,
+            self._my,
+            np.sqrt(self._var),
+            self.low,
+            self.high,
+            self.angle_low,
+            self.angle_high,
+            self.min_magnitude,
         )
 
     def confidence_map(self, image: np.ndarray) -> np.ndarray:
@@ -275,7 +287,9 @@ class GradientModel(BackgroundModel):
             raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
         return self._confidence(*self.gradients(image))
 
-    def _learn(self, image: np.ndarray, gx: np.ndarray, gy: np.ndarray, foreground: np.ndarray) -> None:
+    def _learn(
+        self, image: np.ndarray, gx: np.ndarray, gy: np.ndarray, foreground: np.ndarray
+    ) -> None:
         if self._mx is None or self._my is None or self._var is None or self._image_mean is None:
             self._mx, self._my = gx.copy(), gy.copy()
             self._var = np.full(gx.shape, self.init_sigma**2, np.float32)
@@ -299,7 +313,9 @@ class GradientModel(BackgroundModel):
         if self.median_size > 1:
             mask = cv2.medianBlur(mask, self.median_size)
         if self.close_size > 1:
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.close_size, self.close_size))
+            kernel = cv2.getStructuringElement(
+                cv2.MORPH_ELLIPSE, (self.close_size, self.close_size)
+            )
             mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel)
         if self.fill_holes:
             mask = _fill_holes(mask // FOREGROUND) * np.uint8(FOREGROUND)
@@ -336,10 +352,12 @@ class ColorGradientFusion(BackgroundModel):
     2. Gradient support ``F_g``: gradient confidence above ``gradient_threshold``,
        dilated by ``support_radius`` pixels.
     3. Each connected region of ``F_c`` is kept when at least ``min_support`` of
-       its boundary pixels lie in ``F_g``; in a rejected region only the pixels in
-       ``F_g`` stay foreground.
-    4. Both models learn with the fused mask; rejected pixels update the colour
-       model at ``relearn_alpha`` so a lighting change is absorbed quickly.
+       its boundary pixels lie in ``F_g``.  In a rejected region (typically an
+       object merged with a lighting change) only the changed edges, closed
+       and with their enclosed holes filled, stay foreground.
+    4. Both models learn with the fused mask; the other pixels of rejected
+       regions update the colour model at ``relearn_alpha`` so a lighting
+       change is absorbed quickly.
 
     Parameters
     ----------
@@ -377,7 +395,9 @@ class ColorGradientFusion(BackgroundModel):
         super().__init__()
         who = type(self).__name__
         if not 0 <= min_support <= 1 or support_radius < 0:
-            raise ConfigError(f"{who}: min_support={min_support} must be in [0, 1] and support_radius >= 0")
+            raise ConfigError(
+                f"{who}: min_support={min_support} must be in [0, 1] and support_radius >= 0"
+            )
         if not 0 < relearn_alpha <= 1:
             raise ConfigError(f"{who}: relearn_alpha={relearn_alpha} must be in (0, 1]")
         if not 0 <= gradient_threshold < 100:
@@ -405,7 +425,9 @@ class ColorGradientFusion(BackgroundModel):
         self.gradient.reset()
         self.rejected_fraction = 0.0
 
-    def fuse(self, color_mask: np.ndarray, gradient_conf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fuse(
+        self, color_mask: np.ndarray, gradient_conf: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Fused foreground and the rejected (lighting-change) pixels, both bool ``H x W``.
 
         Parameters
@@ -456,7 +478,7 @@ class ColorGradientFusion(BackgroundModel):
         return mask
 
     def _relearn(self, d: np.ndarray, rejected: np.ndarray) -> None:
-        """Pull the colour mean of rejected pixels further towards the frame, up to ``relearn_alpha``.
+        """Pull the colour mean of rejected pixels towards the frame, up to ``relearn_alpha``.
 
         ``d = I - mu`` from before this frame's regular update (which moved
         background pixels by ``alpha * d`` already).

@@ -115,14 +115,19 @@ class IlluminationCompensation(BackgroundModel):
         super().__init__()
         if not isinstance(model, BackgroundModel):
             raise ConfigError(
-                f"IlluminationCompensation: model must be a BackgroundModel, got {type(model).__name__}"
+                "IlluminationCompensation: model must be a BackgroundModel, "
+                f"got {type(model).__name__}"
             )
         if not 0 <= min_value < max_value <= 255:
             raise ConfigError(
-                f"IlluminationCompensation: need 0 <= min_value < max_value <= 255, got {min_value}, {max_value}"
+                "IlluminationCompensation: need 0 <= min_value < max_value <= 255, "
+                f"got {min_value}, {max_value}"
             )
         if not 0 <= tolerance < 1 or stride < 1:
-            raise ConfigError(f"IlluminationCompensation: tolerance={tolerance} must be in [0, 1), stride={stride} >= 1")
+            raise ConfigError(
+                f"IlluminationCompensation: tolerance={tolerance} must be in [0, 1) "
+                f"and stride={stride} >= 1"
+            )
         self.model = model
         self.min_value = float(min_value)
         self.max_value = float(max_value)
@@ -141,10 +146,14 @@ class IlluminationCompensation(BackgroundModel):
         gain = 1.0
         if background is not None and background.shape == image.shape:
             valid = None if self._last_mask is None else self._last_mask == BACKGROUND
-            gain = estimate_gain(image, background, valid, self.min_value, self.max_value, self.stride)
+            gain = estimate_gain(
+                image, background, valid, self.min_value, self.max_value, self.stride
+            )
         self.gain = gain
         if abs(gain - 1.0) > self.tolerance and gain > 0:
-            frame = np.clip(image.astype(np.float32) * np.float32(1.0 / gain) + 0.5, 0, 255).astype(np.uint8)
+            frame = np.clip(image.astype(np.float32) * np.float32(1.0 / gain) + 0.5, 0, 255).astype(
+                np.uint8
+            )
             if gain > 1.0 and background is not None and background.shape == image.shape:
                 # A saturated value only says "at least 255 / gain": where the
                 # background is brighter than that, the pixel agrees with it.

@@ -100,7 +100,8 @@ def confidence_map(
         raise ValueError(f"confidence_map: need 0 <= low < high, got low={low}, high={high}")
     if image.shape != mean.shape or image.shape != std.shape:
         raise ValueError(
-            f"confidence_map: image {image.shape}, mean {mean.shape} and std {std.shape} must have one shape"
+            f"confidence_map: image {image.shape}, mean {mean.shape} and std {std.shape} "
+            "must have one shape"
         )
     d = np.abs(image.astype(np.float32) - mean.astype(np.float32, copy=False))
     d /= std.astype(np.float32, copy=False)
@@ -133,11 +134,13 @@ class RunningGaussian(BackgroundModel):
     high : float
         ``M``: distance at which colour confidence reaches 100.
     threshold : float
-        Confidence (0-100) above which a pixel is foreground (30 with m=2, M=4: ``|I - mu| > 2.6 sigma``).
+        Confidence (0-100) above which a pixel is foreground (30 with m=2, M=4 means
+        ``|I - mu| > 2.6 sigma``).
     init_sigma : float
         Standard deviation given to every pixel by the first frame (grey levels).
     min_sigma : float
-        Lower bound of the standard deviation (keeps flat, noise-free pixels from becoming hypersensitive).
+        Lower bound of the standard deviation (keeps flat, noise-free pixels from
+        becoming hypersensitive).
     max_sigma : float
         Upper bound of the standard deviation.
     foreground_rate : float
@@ -173,7 +176,9 @@ class RunningGaussian(BackgroundModel):
         if not 0 <= threshold < 100:
             raise ConfigError(f"{who}: threshold={threshold} must be in [0, 100)")
         if not 0 < min_sigma <= max_sigma:
-            raise ConfigError(f"{who}: need 0 < min_sigma <= max_sigma, got {min_sigma}, {max_sigma}")
+            raise ConfigError(
+                f"{who}: need 0 < min_sigma <= max_sigma, got {min_sigma}, {max_sigma}"
+            )
         if not 0 <= foreground_rate <= 1:
             raise ConfigError(f"{who}: foreground_rate={foreground_rate} must be in [0, 1]")
         if median_size < 0 or (median_size > 1 and median_size % 2 == 0):
@@ -222,7 +227,10 @@ class RunningGaussian(BackgroundModel):
         if self._mean is None or self._var is None:
             raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
         if image.shape != self._mean.shape:
-            raise ModelError(f"{self.name}: image shape {image.shape} differs from the model's {self._mean.shape}")
+            raise ModelError(
+                f"{self.name}: image shape {image.shape} differs from the model's "
+                f"{self._mean.shape}"
+            )
         return confidence_map(image, self._mean, np.sqrt(self._var), self.low, self.high)
 
     def classify(self, confidence: np.ndarray) -> np.ndarray:
@@ -252,7 +260,9 @@ class RunningGaussian(BackgroundModel):
             rate = vrate = base
         else:
             rate = np.where(foreground, base * np.float32(self.foreground_rate), base)
-            vrate = np.where(foreground, np.float32(0.0), base)  # no variance learning under objects
+            vrate = np.where(
+                foreground, np.float32(0.0), base
+            )  # no variance learning under objects
             if d.ndim == 3:
                 rate, vrate = rate[:, :, None], vrate[:, :, None]
         self._mean += rate * d

@@ -99,7 +99,9 @@ def histogram_difference(
     return float(np.sort(chi)[:n_keep].mean())
 
 
-def pixel_difference(previous: np.ndarray, current: np.ndarray, pixel_threshold: float = 30.0) -> float:
+def pixel_difference(
+    previous: np.ndarray, current: np.ndarray, pixel_threshold: float = 30.0
+) -> float:
     """Fraction of pixels whose largest channel difference exceeds ``pixel_threshold``."""
     d = np.abs(current.astype(np.int16) - previous.astype(np.int16))
     if d.ndim == 3:
@@ -145,7 +147,9 @@ class GlobalDifference:
         pixel_threshold: float = 30.0,
     ) -> None:
         if measure not in MEASURES:
-            raise ConfigError(f"GlobalDifference: measure={measure!r} is unknown; use one of {MEASURES}")
+            raise ConfigError(
+                f"GlobalDifference: measure={measure!r} is unknown; use one of {MEASURES}"
+            )
         if threshold is None:
             threshold = _DEFAULT_THRESHOLD[measure]
         if not 0 < threshold < 1:
@@ -209,7 +213,9 @@ class SceneCutReset(BackgroundModel):
     def __init__(self, model: BackgroundModel, detector: GlobalDifference | None = None) -> None:
         super().__init__()
         if not isinstance(model, BackgroundModel):
-            raise ConfigError(f"SceneCutReset: model must be a BackgroundModel, got {type(model).__name__}")
+            raise ConfigError(
+                f"SceneCutReset: model must be a BackgroundModel, got {type(model).__name__}"
+            )
         self.model = model
         self.detector = detector if detector is not None else GlobalDifference()
         self.name = f"{model.name or type(model).__name__}+scene_cut"

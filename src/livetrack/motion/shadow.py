@@ -74,7 +74,9 @@ def shadow_mask(
     [[True, False]]
     """
     if image.shape != background.shape:
-        raise ValueError(f"shadow_mask: image {image.shape} and background {background.shape} differ in shape")
+        raise ValueError(
+            f"shadow_mask: image {image.shape} and background {background.shape} differ in shape"
+        )
     hi = _hsv(image)
     hb = _hsv(background)
     v_b = np.maximum(hb[:, :, 2], np.float32(1e-3))
@@ -118,11 +120,17 @@ class ShadowSuppression(BackgroundModel):
     ) -> None:
         super().__init__()
         if not isinstance(model, BackgroundModel):
-            raise ConfigError(f"ShadowSuppression: model must be a BackgroundModel, got {type(model).__name__}")
+            raise ConfigError(
+                f"ShadowSuppression: model must be a BackgroundModel, got {type(model).__name__}"
+            )
         if not 0 < alpha < beta <= 1:
-            raise ConfigError(f"ShadowSuppression: need 0 < alpha < beta <= 1, got alpha={alpha}, beta={beta}")
+            raise ConfigError(
+                f"ShadowSuppression: need 0 < alpha < beta <= 1, got alpha={alpha}, beta={beta}"
+            )
         if not 0 <= tau_s <= 1 or not 0 <= tau_h <= 180:
-            raise ConfigError(f"ShadowSuppression: tau_s={tau_s} must be in [0, 1] and tau_h={tau_h} in [0, 180]")
+            raise ConfigError(
+                f"ShadowSuppression: tau_s={tau_s} must be in [0, 1] and tau_h={tau_h} in [0, 180]"
+            )
         self.model = model
         self.alpha = float(alpha)
         self.beta = float(beta)

@@ -152,7 +152,10 @@ class WienerPredictor(BackgroundModel):
         if refresh < 1:
             raise ConfigError(f"{who}: refresh={refresh} must be at least 1")
         if k <= 0 or not 0 < min_sigma <= max_sigma:
-            raise ConfigError(f"{who}: need k > 0 and 0 < min_sigma <= max_sigma, got {k}, {min_sigma}, {max_sigma}")
+            raise ConfigError(
+                f"{who}: need k > 0 and 0 < min_sigma <= max_sigma, "
+                f"got {k}, {min_sigma}, {max_sigma}"
+            )
         if absorb_frames < 0:
             raise ConfigError(f"{who}: absorb_frames={absorb_frames} must be >= 0 (0 disables)")
         if median_size < 0 or (median_size > 1 and median_size % 2 == 0):
@@ -200,7 +203,9 @@ class WienerPredictor(BackgroundModel):
         self._coef = coef.astype(np.float32)
         self._mean = mean
         self._intercept = mean * (np.float32(1.0) - self._coef.sum(axis=0))
-        self._sigma = np.clip(np.sqrt(np.maximum(error, 0.0)), self.min_sigma, self.max_sigma).astype(np.float32)
+        self._sigma = np.clip(
+            np.sqrt(np.maximum(error, 0.0)), self.min_sigma, self.max_sigma
+        ).astype(np.float32)
         self._since_fit = 0
 
     def predict(self) -> tuple[np.ndarray, np.ndarray]:

@@ -173,6 +173,15 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene-cut", action="store_true", help="re-learn after a scene cut (Nagasaka & Tanaka)")
 
 
+def _lazy(p: argparse.ArgumentParser, module: str, prefix: str = "") -> None:
+    """Let ``module`` define the options (``add_arguments``) and the action (``command``)."""
+    import importlib
+
+    mod = importlib.import_module(module)
+    getattr(mod, f"add_{prefix}arguments")(p)
+    p.set_defaults(func=getattr(mod, f"{prefix}command"))
+
+
 def build_parser() -> argparse.ArgumentParser:
     from livetrack.motion.registry import DEFAULT_MODEL
 
@@ -211,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     _model_options(e)
     e.set_defaults(func=cmd_eval_cdnet)
+    e = esub.add_parser("mot", help="MOTChallenge evaluation (HOTA, MOTA, IDF1, ...) through TrackEval")
+    _lazy(e, "livetrack.apps.eval_mot")
 
     p = sub.add_parser("bench", help="speed benchmarks")
     bsub = p.add_subparsers(dest="suite", required=True, metavar="SUITE")
@@ -222,6 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="one JSON object per model")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=cmd_bench_motion)
+    b = bsub.add_parser("mot", help="multi-object tracker updates per second beside motpy (and norfair)")
+    _lazy(b, "livetrack.apps.bench_mot")
     return parser
 
 

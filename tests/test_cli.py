@@ -74,3 +74,22 @@ def test_demo_scores_against_truth(tmp_path, capsys):
     assert "against exact ground truth" in out
     f = float(out.split(" F ")[1].split()[0])
     assert f > 0.9, out
+
+
+def test_detect_with_colour_rules_on_image_folder(tmp_path, capsys):
+    import cv2
+    import numpy as np
+
+    from livetrack.detect.color import EXAMPLE_CLASS_FILE
+
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for i in range(3):
+        img = np.full((120, 160, 3), 90, np.uint8)
+        cv2.rectangle(img, (20 + 10 * i, 30), (50 + 10 * i, 90), (0, 0, 220), -1)  # a red shirt
+        cv2.imwrite(str(folder / f"{i:03d}.png"), img)
+    out = tmp_path / "run"
+    assert main(["detect", str(folder), "--colors", str(EXAMPLE_CLASS_FILE), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["frames"] == 3 and summary["detections"] == 3
+    assert summary["method"] == "colors:color_classes.toml"

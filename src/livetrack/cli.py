@@ -103,6 +103,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
         max_frames=args.max_frames,
         save_masks=not args.no_masks,
         progress=not args.quiet,
+        colors=args.colors,
     )
     print(f"{s.frames} frames, {s.detections} detections, {s.model_fps:.0f} fps (model {s.method})")
     if s.video:
@@ -206,6 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="livetrack_out", help="output folder (default: ./livetrack_out)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
     p.add_argument("--no-masks", action="store_true", help="do not write per-frame mask PNGs")
+    p.add_argument("--colors", metavar="TOML", help="HSV colour-rule classes instead of a background model "
+                   "(example: src/livetrack/data/color_classes.toml)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _model_options(p)
     p.set_defaults(func=cmd_detect)

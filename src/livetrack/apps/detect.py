@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-
 from livetrack.apps.progress import frame_bar
+from livetrack.detect.color import ColorRuleDetector
 from livetrack.detect.motion import MotionDetector
 from livetrack.draw import draw_caption, draw_detections, overlay_mask
 from livetrack.io.sinks import MaskFolderSink, VideoSink, ensure_dir
@@ -51,6 +51,7 @@ def run_detect(
     save_masks: bool = True,
     progress: bool = True,
     on_frame: FrameCallback | None = None,
+    colors: str | Path | None = None,
 ) -> DetectSummary:
     """Detect moving objects in ``source`` and write ``annotated.mp4``, ``masks/`` and ``summary.json``.
 
@@ -74,10 +75,22 @@ def run_detect(
         Show a progress bar with fps on stderr.
     on_frame : callable, optional
         Called as ``on_frame(frame, mask, detections)`` after each frame.
+    colors : str or Path, optional
+        A TOML file of HSV colour classes: run the colour-rule detector
+        (:class:`~livetrack.detect.color.ColorRuleDetector`) instead of a
+        background model.
     """
     out = ensure_dir(out_dir)
-    model = build_model(method, shadows=shadows, illumination=illumination, scene_cut=scene_cut, **(params or {}))
-    detector = MotionDetector(model)
+    labels: list[str] | None = None
+    if colors is not None:
+        detector: MotionDetector | ColorRuleDetector = ColorRuleDetector.from_toml(colors)
+        labels = detector.class_names
+        method = f"colors:{Path(colors).name}"
+    else:
+        model = build_model(
+            method, shadows=shadows, illumination=illumination, scene_cut=scene_cut, **(params or {})
+        )
+        detector = MotionDetector(model)
     video_path = out / "annotated.mp4"
     masks = MaskFolderSink(out / "masks") if save_masks else None
     n_frames = n_det = 0
@@ -90,7 +103,8 @@ def run_detect(
                 dets = detector.detect(frame.image)
                 model_time += time.perf_counter() - t0
                 mask = detector.last_mask
-                view = draw_detections(overlay_mask(frame.image, mask), dets)
+                names = None if labels is None else [labels[k] for k in dets.class_id]
+                view = draw_detections(overlay_mask(frame.image, mask), dets, names)
                 draw_caption(view, f"{method}  frame {frame.index + 1}  objects {len(dets)}")
                 video.write(view)
                 if masks is not None:

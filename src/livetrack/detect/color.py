@@ -246,6 +246,8 @@ class ColorRuleDetector:
         self.classes: list[ColorClass] = classes
         self.blobs: BlobConfig = blobs if blobs is not None else BlobConfig(merge_gap=4.0)
         self.blur = blur
+        #: union of the class masks of the last frame (uint8 0/255), ``None`` before the first
+        self.last_mask: np.ndarray | None = None
         self._configs = [
             replace(self.blobs, min_area=c.min_area, masks=False, include_shadow=False)
             for c in classes
@@ -404,8 +406,10 @@ class ColorRuleDetector:
             indexes :attr:`class_names`; score is the blob fill ratio.
         """
         per_class = []
+        masks = self.masks(image)
+        self.last_mask = masks.max(axis=0)
         for k, (cls_mask, cfg, c) in enumerate(
-            zip(self.masks(image), self._configs, self.classes, strict=True)
+            zip(masks, self._configs, self.classes, strict=True)
         ):
             d = cfg.apply(cls_mask)
             wh = d.xyxy[:, 2:] - d.xyxy[:, :2]

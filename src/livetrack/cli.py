@@ -122,8 +122,12 @@ def cmd_eval_cdnet(args: argparse.Namespace) -> int:
     from livetrack.eval.cdnet import evaluate_sequence
     from livetrack.motion.registry import build_model
 
+    from livetrack.io.cdnet import read_cdnet_sequence
+
     cv2.setNumThreads(1)
     params = parse_params(args.param)
+    for seq_dir in args.seq_dirs:  # every folder is checked before any work starts
+        read_cdnet_sequence(seq_dir)
     if not args.json:
         print(f"{'sequence':<16}{'method':<18}{'TP':>10}{'FP':>10}{'FN':>10}{'TN':>11}"
               f"{'prec':>7}{'rec':>7}{'F':>7}{'fps':>8}")

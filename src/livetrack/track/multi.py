@@ -1,0 +1,524 @@
+"""Online multi-object tracker: batched Kalman prediction, gated assignment, track lifecycle.
+
+One job: turn the detections of each frame into tracks with stable ids.  It is
+the tracking-by-detection loop of SORT (Bewley et al., ICIP 2016) with the
+track lifecycle of the seed thesis (section 3.2)::
+
+    new detection --> LOCKING --(min_hits hits within lock_window frames)--> TRACKING
+                         |                                                 |  ^
+                   (cannot reach min_hits)                         (no match) (match: same id)
+                         v                                                 v  |
+                      DELETED <-----(more than max_misses frames)------ RECOVERY
+
+* **LOCKING** (tentative): a track born from an unmatched detection must be
+  matched ``min_hits`` times within its first ``lock_window`` frames to be
+  confirmed; clutter rarely is.  Tentative tracks are not reported.
+* **TRACKING**: confirmed and matched in this frame.
+* **RECOVERY**: confirmed but unmatched.  The track coasts on its Kalman
+  prediction (its covariance grows, so a Mahalanobis gate widens by itself;
+  ``recovery_buffer`` widens an IoU gate too) and re-acquires the *same* id if
+  a detection matches within ``max_misses`` frames.  Its predicted box is
+  reported for the first ``report_coasting`` frames only, while it is still
+  trustworthy.
+* **DELETED**: ended; never reported again.
+
+Per frame (:meth:`MultiTracker.update`): predict every track with one batched
+Kalman step (:class:`livetrack.track.kalman.BatchKalman`); split the
+detections by score; associate the high-score ones with all tracks through a
+gated optimal assignment on ``1 - IoU`` (or GIoU, centre distance,
+Mahalanobis; optional chi-square gating); offer the low-score ones to the
+tracks still unmatched that were tracked in the previous frame (ByteTrack,
+Zhang et al., ECCV 2022); correct the matched tracks; start LOCKING tracks on
+the unmatched high-score detections; advance the lifecycle.  Everything is
+array arithmetic over all tracks; the only Python loop builds the returned
+:class:`~livetrack.types.Track` objects.
+
+References
+----------
+A. Bewley, Z. Ge, L. Ott, F. Ramos, B. Upcroft, "Simple Online and Realtime
+Tracking", ICIP 2016.
+Y. Zhang et al., "ByteTrack: Multi-Object Tracking by Associating Every
+Detection Box", ECCV 2022.
+N. Wojke, A. Bewley, D. Paulus, "Simple Online and Realtime Tracking with a
+Deep Association Metric", ICIP 2017 (size-scaled noise, Mahalanobis gating).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from livetrack.errors import ConfigError
+from livetrack.track.assignment import (
+    _overlap,
+    assign_pairs,
+    centre_distance,
+    chi2_gate,
+    iou_matrix,
+    mahalanobis_cost,
+)
+from livetrack.track.kalman import MOTION_MODELS, SIZE_MODES, BatchKalman, xyxy_to_z, z_to_xyxy
+from livetrack.types import Detections, Event, Track, TrackState
+
+__all__ = ["MultiTracker", "COSTS"]
+
+#: association costs and the default gate (largest admissible cost) of each
+COSTS: dict[str, float] = {
+    "iou": 0.7,  # 1 - IoU: IoU >= 0.3, as SORT
+    "giou": 1.0,  # 1 - GIoU: GIoU >= 0
+    "centre": 1.0,  # centre distance in box sizes
+    "mahalanobis": chi2_gate(4, 0.99),  # squared Mahalanobis distance
+}
+
+_LOCKING, _TRACKING, _RECOVERY = 0, 1, 2
+_STATES = (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY)
+_COAST_DECAY = 0.9  # reported score factor per coasted frame
+_FIT_MEMORY = 0.3  # weight of the newest prediction IoU in a track's running fit
+_BUFFER_CAP = 4  # recovery_buffer grows for at most this many missed frames
+# columns of the integer and float bookkeeping arrays (one row per live track)
+_ID, _ST, _HITS, _MISS, _AGE = range(5)
+_SCORE, _FIT = 0, 1  # then the last matched detection box in columns 2:6
+_EVENT = {
+    (_LOCKING, _TRACKING): "track_started",
+    (_TRACKING, _RECOVERY): "track_lost",
+    (_RECOVERY, _TRACKING): "track_recovered",
+}
+
+
+class MultiTracker:
+    """Kalman + assignment multi-object tracker with the LOCKING / TRACKING / RECOVERY lifecycle.
+
+    The defaults are tuned on the MOT15 Faster R-CNN detections of TUD-Campus and KITTI-17
+    (``benchmarks/mot_sweep.py`` prints the table); the registry's ``"sort"`` preset is the
+    plain SORT configuration for comparison.
+
+    Parameters
+    ----------
+    motion_model : str
+        Kalman motion model: ``"cv"`` (constant velocity), ``"ca"`` (constant acceleration),
+        ``"rw"``, ``"rw_velocity"``, ``"rw_acceleration"``, ``"rw_va"`` (random-walk variants;
+        see :mod:`livetrack.track.kalman`).
+    dt : float
+        Time between updates in frames (2 when the detector runs every other frame).
+    size : str
+        Box state: ``"wh"`` (centre, width, height) or ``"area_aspect"`` (SORT's area and aspect).
+    process_noise : float or (float, float)
+        Standard deviation of the model's white noise (acceleration for ``"cv"``) of the centre
+        and of the size, in box sizes ``sqrt(w h)`` per frame squared when ``size_scaled`` else
+        in pixels.  Only its ratio to ``measurement_noise`` matters for the estimate: smaller
+        means smoother boxes and steadier velocities.
+    measurement_noise : float or (float, float)
+        Standard deviation of the detector's error on the centre and on the size, in box sizes
+        (or pixels).
+    init_rate_std : float
+        Standard deviation of a new track's unknown velocity, in box sizes per frame (or pixels).
+    size_scaled : bool
+        Scale all Kalman noises with the box size (a near object jitters more pixels).
+    cost : str
+        Association cost: ``"iou"`` (``1 - IoU``), ``"giou"`` (``1 - GIoU``), ``"centre"``
+        (centre distance in box sizes) or ``"mahalanobis"`` (squared Mahalanobis distance).
+    max_cost : float or None
+        Gate: the largest cost a match may have; ``None`` uses the cost's default (IoU >= 0.3,
+        GIoU >= 0, 1 box size, the 99 % chi-square quantile).
+    gating : float or None
+        If set, additionally forbid pairs whose squared Mahalanobis distance exceeds the
+        chi-square quantile of this probability (e.g. 0.99); ``None`` disables it.
+    score_threshold : float
+        Detections scoring below it are ignored.
+    high_score : float
+        Detections scoring at least this go to the first association pass and may start
+        tracks; those between ``score_threshold`` and ``high_score`` are only offered to
+        tracks that were matched in the previous frame and are still unmatched, in a second
+        pass (ByteTrack).
+    new_track_score : float
+        Minimum score of an unmatched detection to start a LOCKING track (at least
+        ``high_score``).
+    second_pass_iou : float
+        Minimum IoU of a second-pass (low-score) match.
+    min_hits : int
+        Matches needed to confirm a LOCKING track (1 = confirm at once).
+    lock_window : int or None
+        Frames (from birth) within which those hits must come; ``None`` means ``min_hits``,
+        i.e. consecutive hits.
+    max_misses : int
+        Recovery time limit: frames a confirmed track may coast unmatched before it is deleted.
+    recovery_buffer : float
+        IoU gate widening of a coasting track (``cost="iou"`` only): both boxes grow by this
+        fraction of their size per missed frame (buffered IoU, for at most 4 frames); the
+        Mahalanobis gate widens by itself as the predicted covariance grows.  0 disables it.
+    report_coasting : int
+        Report a RECOVERY track's predicted box for at most this many missed frames (0 = only
+        matched tracks are reported).
+    coast_iou : float
+        ...and only while the track has been predictable: its running mean IoU between
+        predicted and matched boxes (weight 0.3 for the newest frame, so a track needs a few
+        good matches) is at least this.
+    report_tentative : bool
+        Also report LOCKING tracks.
+    output_box : str
+        ``"filtered"`` (Kalman estimate, smoother) or ``"detection"`` (the matched box as the
+        detector gave it) for matched tracks.
+    confirm_at_start : bool
+        Confirm tracks born in the first ``min_hits`` frames at once, as SORT does: at the start
+        of a stream no history exists to lock on, and waiting loses their first frames.
+    frame_size : (int, int) or None
+        ``(width, height)`` of the frames (taken from ``image`` when :meth:`update` gets one):
+        coasting boxes are reported only while inside the frame, and a coasting track whose
+        centre leaves the frame ends.
+    """
+
+    def __init__(
+        self,
+        motion_model: str = "cv",
+        dt: float = 1.0,
+        size: str = "wh",
+        process_noise: float | tuple[float, float] = (0.01, 0.01),
+        measurement_noise: float | tuple[float, float] = (0.08, 0.16),
+        init_rate_std: float = 0.1,
+        size_scaled: bool = True,
+        cost: str = "giou",
+        max_cost: float | None = 1.2,
+        gating: float | None = None,
+        score_threshold: float = 0.5,
+        high_score: float = 0.7,
+        new_track_score: float = 0.9,
+        second_pass_iou: float = 0.5,
+        min_hits: int = 2,
+        lock_window: int | None = None,
+        max_misses: int = 30,
+        recovery_buffer: float = 0.0,
+        report_coasting: int = 5,
+        coast_iou: float = 0.6,
+        report_tentative: bool = False,
+        output_box: str = "filtered",
+        confirm_at_start: bool = True,
+        frame_size: tuple[int, int] | None = None,
+    ) -> None:
+        if motion_model not in MOTION_MODELS:
+            raise ConfigError(
+                f"unknown motion_model {motion_model!r}; choose one of: {', '.join(MOTION_MODELS)}"
+            )
+        if size not in SIZE_MODES:
+            raise ConfigError(f"unknown size {size!r}; choose one of: {', '.join(SIZE_MODES)}")
+        if cost not in COSTS:
+            raise ConfigError(f"unknown cost {cost!r}; choose one of: {', '.join(COSTS)}")
+        if output_box not in ("filtered", "detection"):
+            raise ConfigError(f"output_box {output_box!r} must be 'filtered' or 'detection'")
+        if lock_window is None:
+            lock_window = min_hits
+        for name, value, low in (
+            ("min_hits", min_hits, 1),
+            ("lock_window", lock_window, 1),
+            ("max_misses", max_misses, 0),
+            ("report_coasting", report_coasting, 0),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ConfigError(f"MultiTracker {name}={value!r} must be an integer >= {low}")
+        if lock_window < min_hits:
+            raise ConfigError(f"MultiTracker lock_window={lock_window} must be >= min_hits={min_hits}")
+        for name, value in (
+            ("score_threshold", score_threshold),
+            ("high_score", high_score),
+            ("new_track_score", new_track_score),
+            ("second_pass_iou", second_pass_iou),
+            ("coast_iou", coast_iou),
+        ):
+            if not isinstance(value, int | float) or not 0.0 <= float(value) <= 1.0:
+                raise ConfigError(f"MultiTracker {name}={value!r} must be a number in [0, 1]")
+        if not score_threshold <= high_score <= new_track_score:
+            raise ConfigError(
+                "MultiTracker needs score_threshold <= high_score <= new_track_score; got "
+                f"{score_threshold}, {high_score}, {new_track_score}"
+            )
+        if max_cost is not None and not (
+            isinstance(max_cost, int | float) and np.isfinite(max_cost) and max_cost > 0
+        ):
+            raise ConfigError(f"MultiTracker max_cost={max_cost!r} must be a positive number or None")
+        if gating is not None and not (isinstance(gating, float) and 0.0 < gating < 1.0):
+            raise ConfigError(f"MultiTracker gating={gating!r} must be a probability in (0, 1) or None")
+        if not (isinstance(recovery_buffer, int | float) and 0 <= recovery_buffer < np.inf):
+            raise ConfigError(f"MultiTracker recovery_buffer={recovery_buffer!r} must be a number >= 0")
+        self.frame_size = self._check_frame_size(frame_size)
+
+        self.motion_model = motion_model
+        self.size = size
+        self.cost = cost
+        self.max_cost = float(COSTS[cost] if max_cost is None else max_cost)
+        self.gating = gating
+        self._gate_d2 = chi2_gate(4, gating) if gating is not None else None
+        self.score_threshold = float(score_threshold)
+        self.high_score = float(high_score)
+        self.new_track_score = float(new_track_score)
+        self.second_pass_iou = float(second_pass_iou)
+        self.min_hits = int(min_hits)
+        self.lock_window = int(lock_window)
+        self.max_misses = int(max_misses)
+        self.recovery_buffer = float(recovery_buffer)
+        self.report_coasting = int(report_coasting)
+        self.coast_iou = float(coast_iou)
+        self.report_tentative = bool(report_tentative)
+        self.output_box = output_box
+        self.confirm_at_start = bool(confirm_at_start)
+        self._kf_args = dict(
+            model=motion_model,
+            dt=dt,
+            process_noise=process_noise,
+            measurement_noise=measurement_noise,
+            init_rate_std=init_rate_std,
+            size_scaled=size_scaled,
+            size=size,
+        )
+        self._velocity = MOTION_MODELS[motion_model] >= 2
+        self._two_pass = self.high_score > self.score_threshold
+        self.reset()
+
+    @staticmethod
+    def _check_frame_size(frame_size: tuple[int, int] | None) -> tuple[int, int] | None:
+        if frame_size is None:
+            return None
+        try:
+            w, h = (int(v) for v in frame_size)
+        except (TypeError, ValueError):
+            raise ConfigError(f"MultiTracker frame_size={frame_size!r} must be (width, height)") from None
+        if w < 1 or h < 1:
+            raise ConfigError(f"MultiTracker frame_size={frame_size!r} must be positive")
+        return w, h
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Forget every track; ids start again from 1."""
+        self.kf = BatchKalman(**self._kf_args)
+        self._int = np.zeros((0, 5), np.int64)  # id, state, hits, misses, age
+        self._flt = np.zeros((0, 6), np.float64)  # score, fit, last detection box
+        self._next_id = 1
+        self.frame = -1
+        self.last_events: list[Event] = []
+
+    @property
+    def events(self) -> list[Event]:
+        """Events of the last :meth:`update` (alias of :attr:`last_events`)."""
+        return self.last_events
+
+    def __len__(self) -> int:
+        """Number of live tracks (LOCKING, TRACKING and RECOVERY)."""
+        return len(self._int)
+
+    # ----------------------------------------------------------------- costs
+    def _first_pass(self, pred: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cost (gated pairs set to inf) and IoU of every track against ``boxes``."""
+        cost = self.cost
+        if cost == "iou":
+            buf = None
+            if self.recovery_buffer > 0:
+                buf = self.recovery_buffer * np.minimum(self._int[:, _MISS], _BUFFER_CAP)
+                iou = iou_matrix(pred, boxes)
+                c = 1.0 - iou_matrix(pred, boxes, buf)
+            else:
+                iou = iou_matrix(pred, boxes)
+                c = 1.0 - iou
+        elif cost == "giou":
+            iou = iou_matrix(pred, boxes)
+            c = 1.0 - _overlap(pred, boxes, True)
+        else:
+            iou = iou_matrix(pred, boxes)
+            c = centre_distance(pred, boxes) if cost == "centre" else None
+        if cost == "mahalanobis" or self._gate_d2 is not None:
+            zp, S = self.kf.project()
+            d2 = mahalanobis_cost(zp, S, xyxy_to_z(boxes, self.size))
+            if c is None:
+                c = d2
+            else:
+                c[d2 > self._gate_d2] = np.inf
+        return c, iou
+
+    # ---------------------------------------------------------------- update
+    def update(
+        self,
+        detections: Detections,
+        image: np.ndarray | None = None,
+        timestamp: float | None = None,
+    ) -> list[Track]:
+        """Advance one frame with ``detections``; return the tracks to report for it.
+
+        Parameters
+        ----------
+        detections : Detections
+            This frame's detections (possibly empty).
+        image : np.ndarray or None
+            The frame; only its size is used (it sets ``frame_size``).
+        timestamp : float or None
+            Time stamp put in the events (the frame index when ``None``).
+
+        Returns
+        -------
+        list[Track]
+            Confirmed tracks matched this frame, plus RECOVERY tracks within
+            ``report_coasting`` missed frames (and LOCKING tracks if ``report_tentative``),
+            in increasing id order.  ``detection_index`` indexes ``detections``.
+            The events of the frame (started = confirmed, lost = entered RECOVERY,
+            recovered, ended) are in :attr:`last_events`.
+        """
+        if not isinstance(detections, Detections):
+            raise ConfigError(
+                f"MultiTracker.update expects livetrack.types.Detections, got {type(detections).__name__}"
+            )
+        if image is not None:
+            self.frame_size = (int(image.shape[1]), int(image.shape[0]))
+        self.frame += 1
+        frame = self.frame
+        kf = self.kf
+        ints = self._int
+        flts = self._flt
+        xyxy = detections.xyxy
+        score = detections.score
+        n = len(ints)
+        nd = len(score)
+        det_of = np.full(n, -1, np.intp)
+        events: list[Event] = []
+
+        if n:
+            # 1. Predict every track with one batched Kalman step.
+            kf.predict()
+            pred = z_to_xyxy(kf.x[:, :4], self.size)
+            fit = np.zeros(n)
+            # 2. Associate: high-score detections with every track ...
+            if nd:
+                if self._two_pass:
+                    high = score >= self.high_score
+                    hi = np.flatnonzero(high)
+                else:
+                    hi = np.flatnonzero(score >= self.score_threshold)
+                if len(hi):
+                    c, iou = self._first_pass(pred, xyxy[hi])
+                    r, k = assign_pairs(c, self.max_cost)
+                    det_of[r] = hi[k]
+                    fit[r] = iou[r, k]
+                # ... then low-score ones with the still unmatched, recently matched tracks.
+                if self._two_pass:
+                    lo = np.flatnonzero((score >= self.score_threshold) & ~high)
+                    if len(lo):
+                        rows = np.flatnonzero(
+                            (det_of < 0) & (ints[:, _MISS] == 0) & (ints[:, _ST] != _LOCKING)
+                        )
+                        if len(rows):
+                            iou = iou_matrix(pred[rows], xyxy[lo])
+                            r, k = assign_pairs(1.0 - iou, 1.0 - self.second_pass_iou)
+                            det_of[rows[r]] = lo[k]
+                            fit[rows[r]] = iou[r, k]
+
+            # 3. Correct the matched tracks.
+            matched = det_of >= 0
+            mi = np.flatnonzero(matched)
+            if len(mi):
+                dm = det_of[mi]
+                mb = xyxy[dm]
+                kf.update(mi, xyxy_to_z(mb, self.size))
+                f = flts[mi]
+                f[:, _SCORE] = score[dm]
+                f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
+                f[:, 2:] = mb
+                flts[mi] = f
+            flts[~matched, _SCORE] *= _COAST_DECAY
+            ints[:, _HITS] += matched
+            ints[:, _MISS] = np.where(matched, 0, ints[:, _MISS] + 1)
+            ints[:, _AGE] += 1
+
+            # 4. Lifecycle transitions.
+            st = ints[:, _ST]
+            old = st.copy()
+            locking = old == _LOCKING
+            st[locking & (ints[:, _HITS] >= self.min_hits)] = _TRACKING
+            st[(old == _TRACKING) & ~matched] = _RECOVERY
+            st[(old == _RECOVERY) & matched] = _TRACKING
+            hopeless = (st == _LOCKING) & (
+                ints[:, _HITS] + (self.lock_window - 1 - ints[:, _AGE]) < self.min_hits
+            )
+            ended = (st == _RECOVERY) & (ints[:, _MISS] > self.max_misses)
+            if self.frame_size is not None:
+                w, h = self.frame_size
+                cx = kf.x[:, 0]
+                cy = kf.x[:, 1]
+                ended |= (st == _RECOVERY) & ((cx < 0) | (cx > w) | (cy < 0) | (cy > h))
+            changed = np.flatnonzero((st != old) | ended)
+            if len(changed):
+                ts = float(frame) if timestamp is None else float(timestamp)
+                for i in changed.tolist():
+                    box = pred[i].round(2).tolist()
+                    tid = int(ints[i, _ID])
+                    if st[i] != old[i]:
+                        events.append(Event(_EVENT[old[i], st[i]], frame, ts, tid, {"box": box}))
+                    if ended[i]:
+                        events.append(Event("track_ended", frame, ts, tid, {"box": box}))
+            dead = hopeless | ended
+            if dead.any():
+                keep = np.flatnonzero(~dead)
+                kf.keep(keep)
+                ints = self._int = ints[keep]
+                flts = self._flt = flts[keep]
+                det_of = det_of[keep]
+
+        # 5. Start LOCKING tracks on the unmatched high-score detections.
+        if nd:
+            free = score >= self.new_track_score
+            free[det_of[det_of >= 0]] = False
+            new = np.flatnonzero(free)
+            if len(new):
+                self._start(new, xyxy[new], score[new], frame, timestamp, events)
+                det_of = np.concatenate([det_of, new])
+        self.last_events = events
+        return self._report(det_of)
+
+    def _start(self, new, boxes, scores, frame, timestamp, events) -> None:
+        k = len(new)
+        self.kf.initiate(xyxy_to_z(boxes, self.size))
+        at_once = self.min_hits <= 1 or (self.confirm_at_start and frame < self.min_hits)
+        ints = np.zeros((k, 5), np.int64)
+        ints[:, _ID] = np.arange(self._next_id, self._next_id + k)
+        ints[:, _ST] = _TRACKING if at_once else _LOCKING
+        ints[:, _HITS] = 1
+        flts = np.zeros((k, 6))
+        flts[:, _SCORE] = scores
+        flts[:, 2:] = boxes
+        self._next_id += k
+        self._int = np.concatenate([self._int, ints])
+        self._flt = np.concatenate([self._flt, flts])
+        if at_once:
+            ts = float(frame) if timestamp is None else float(timestamp)
+            for tid, box in zip(ints[:, _ID].tolist(), boxes.round(2).tolist(), strict=True):
+                events.append(Event("track_started", frame, ts, tid, {"box": box}))
+
+    # ---------------------------------------------------------------- output
+    def _report(self, det_of: np.ndarray) -> list[Track]:
+        ints = self._int
+        st = ints[:, _ST]
+        show = st == _TRACKING
+        if self.report_coasting:
+            coast = (
+                (st == _RECOVERY)
+                & (ints[:, _MISS] <= self.report_coasting)
+                & (self._flt[:, _FIT] >= self.coast_iou)
+            )
+            if self.frame_size is not None:
+                b = z_to_xyxy(self.kf.x[:, :4], self.size)
+                w, h = self.frame_size
+                coast &= (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= w) & (b[:, 3] <= h)
+            show |= coast
+        if self.report_tentative:
+            show |= st == _LOCKING
+        rows = np.flatnonzero(show)
+        if not len(rows):
+            return []
+        x = self.kf.x[rows]
+        boxes = z_to_xyxy(x[:, :4], self.size).astype(np.float32)
+        d = det_of[rows]
+        if self.output_box == "detection":
+            use = d >= 0
+            boxes[use] = self._flt[rows[use], 2:]
+        vel = x[:, 4:6].astype(np.float32) if self._velocity else np.zeros((len(rows), 2), np.float32)
+        info = ints[rows].tolist()
+        scores = self._flt[rows, _SCORE].tolist()
+        dets = d.tolist()
+        states = _STATES
+        return [
+            Track(i[0], states[i[1]], boxes[j], vel[j], scores[j], i[4], i[2], i[3], dets[j])
+            for j, i in enumerate(info)
+        ]

@@ -11,6 +11,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+from scipy.optimize import linear_sum_assignment
 
 from livetrack.draw import color_for
 from livetrack.draw_tracks import Trails, draw_tracks
@@ -309,3 +310,190 @@ def test_annotated_video_has_every_frame(tmp_path):
             break
         shapes.append(img.shape)
     assert shapes == [(48, 64, 3)] * 7
+
+
+# --------------------------------------------------------------------------- accuracy on synthetic scenes
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pairwise IoU of xyxy boxes, ``(len(a), len(b))``."""
+    lt = np.maximum(a[:, None, :2], b[None, :, :2])
+    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
+    inter = np.prod(np.clip(rb - lt, 0, None), axis=2)
+    area_a = np.prod(a[:, 2:] - a[:, :2], axis=1)
+    area_b = np.prod(b[:, 2:] - b[:, :2], axis=1)
+    return inter / (area_a[:, None] + area_b[None, :] - inter)
+
+
+class TruthScore:
+    """Per-frame IoU >= 0.5 optimal matching of reported tracks to the scene's truth boxes.
+
+    ``matches[obj]`` lists ``(frame, track_id)``; an identity switch is a change of
+    the track id matched to the same truth object between two of its matches.
+    Truth objects that are fully hidden have no truth box, so they count neither
+    as matched nor as missed.
+    """
+
+    def __init__(self, warmup: int) -> None:
+        self.warmup = warmup
+        self.truth_boxes = 0
+        self.matches: dict[int, list[tuple[int, int]]] = {}
+        self.events: list[Event] = []
+
+    def add(self, index: int, truth, tracks: list[Track], events: list[Event]) -> None:
+        self.events.extend(events)
+        if index < self.warmup or not len(truth.ids):
+            return
+        self.truth_boxes += len(truth.ids)
+        if not tracks:
+            return
+        iou = _iou(np.array([t.xyxy for t in tracks], np.float64), truth.boxes.astype(np.float64))
+        rows, cols = linear_sum_assignment(-iou)
+        for r, c in zip(rows, cols, strict=True):
+            if iou[r, c] >= 0.5:
+                self.matches.setdefault(int(truth.ids[c]), []).append((index, tracks[r].id))
+
+    @property
+    def coverage(self) -> float:
+        return sum(map(len, self.matches.values())) / max(self.truth_boxes, 1)
+
+    def switches(self, obj: int, first: int = 0, last: int = 1 << 30) -> int:
+        ids = [k for f, k in self.matches.get(obj, []) if first <= f <= last]
+        return sum(a != b for a, b in zip(ids, ids[1:], strict=False))
+
+    def id_switches(self) -> dict[int, int]:
+        return {obj: self.switches(obj) for obj in self.matches}
+
+    def ids_of(self, obj: int, first: int, last: int) -> list[int]:
+        return [k for f, k in self.matches.get(obj, []) if first <= f <= last]
+
+
+def _default_tracker():
+    """The tracker ``livetrack run`` uses: the default registry entry, motion-detection settings."""
+    from livetrack.apps.run import build_tracker
+
+    return build_tracker(motion=True)
+
+
+def _visible_spans(scene, obj: int) -> list[tuple[str, int, int]]:
+    """Runs of ``"visible"`` / ``"hidden"`` / ``"out"`` frames of one object."""
+    spans: list[list] = []
+    for i in range(len(scene)):
+        truth = scene.render(i)[1]
+        kind = "visible" if obj in truth.ids else "hidden" if obj in truth.hidden_ids else "out"
+        if spans and spans[-1][0] == kind:
+            spans[-1][2] = i
+        else:
+            spans.append([kind, i, i])
+    return [tuple(s) for s in spans]
+
+
+def _track_scene(scene, warmup: int = 10, tracker=None) -> tuple[TruthScore, Pipeline]:
+    """Run motion detection + tracking over ``scene`` and score it against its truth."""
+    from livetrack.detect.motion import MotionDetector
+
+    score = TruthScore(scene.config.empty_frames + warmup)
+    truths = {}
+
+    def frames():
+        for frame, truth in scene:
+            truths[frame.index] = truth
+            yield frame
+
+    pipe = Pipeline(frames(), MotionDetector(), tracker if tracker is not None else _default_tracker())
+    for r in pipe.frames():
+        score.add(r.frame.index, truths.pop(r.frame.index), r.tracks, r.events)
+    return score, pipe
+
+
+# Detector kestrel (the default) + the tracker `livetrack run` builds (the default registry
+# entry with MOTION_TRACKER_PARAMS).  Measured: plain scene coverage 0.904, 0 id switches;
+# pillar scene 0.850, 4 switches over 4 objects; re-entering scene 0.882, 1 switch (not the
+# re-entering object).  The floors leave a few points of margin.  Most misses are frames in
+# which two objects touch or overlap and the motion detector returns one blob for both (a
+# limit of blob detection: 9-20 % of the truth boxes of these scenes), and the first frames
+# of each track (LOCKING).
+
+
+def test_tracks_on_a_plain_scene():
+    from livetrack.synth import SyntheticScene
+
+    scene = SyntheticScene(n_objects=4, seed=1)
+    score, pipe = _track_scene(scene)
+    switches = score.id_switches()
+    assert score.coverage >= 0.87, score.coverage
+    assert sum(switches.values()) <= len(scene.objects), switches  # <= 1 per object on average
+    assert max(switches.values()) <= 1, switches
+    assert pipe.stats.frames == 200 and pipe.timings["track"].mean_ms < 5
+    kinds = {e.kind for e in score.events}
+    assert {"track_started", "track_ended"} <= kinds
+
+
+@pytest.fixture(scope="module")
+def pillar_run():
+    """The pillar scene tracked once: ``(scene, score, hider id, spans)``."""
+    from livetrack.synth import SyntheticScene
+
+    scene = SyntheticScene(n_objects=4, seed=2, occluder=True)
+    hider = next(o.id for o in scene.objects if o.role == "hider")
+    spans = [s for s in _visible_spans(scene, hider) if s[0] != "out"]
+    score, _ = _track_scene(scene)
+    return scene, score, hider, spans
+
+
+def test_tracks_on_a_scene_with_a_pillar(pillar_run):
+    scene, score, hider, spans = pillar_run
+    assert [s[0] for s in spans] == ["visible", "hidden", "visible"]
+    assert spans[1][2] - spans[1][1] + 1 >= 8  # fully hidden for several frames
+    switches = score.id_switches()
+    assert score.coverage >= 0.80, score.coverage
+    assert sum(switches.values()) <= len(scene.objects), switches
+    (_, a0, a1), _, (_, b0, b1) = spans
+    for first, last in ((a0, a1), (b0, b1)):  # tracked, without switches, on both sides
+        assert len(score.ids_of(hider, first, last)) >= 0.7 * (last - first)
+        assert score.switches(hider, first, last) == 0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="MultiTracker cannot re-acquire a track after a full occlusion behind a static "
+    "occluder: while the object slides behind the pillar its visible box shrinks, the Kalman "
+    "size rate goes negative and the coasting box collapses to zero width, so no IoU/GIoU or "
+    "size-normalised centre gate can match the object when it re-emerges on the far side "
+    "(a recovery pass by centre distance in units of the pre-occlusion size, with a gate "
+    "growing with the misses, fixes this scene in a prototype)",
+)
+def test_object_hidden_by_the_pillar_keeps_its_id(pillar_run):
+    _, score, hider, spans = pillar_run
+    (_, a0, a1), _, (_, b0, b1) = spans
+    before, after = score.ids_of(hider, a0, a1), score.ids_of(hider, b0, b1)
+    assert after[0] == before[-1], (before[-1], after[0])  # same id after reappearing
+
+
+def test_object_that_leaves_and_re_enters():
+    """Behaviour chosen: an object that leaves the view comes back with a new id.
+
+    Its track ends as soon as the coasting prediction's centre leaves the frame (the
+    tracker's ``frame_size`` rule), even when it is away for less than the recovery time
+    limit (``max_misses`` frames, here 30; it is out for 19): with no appearance model,
+    an object entering through a border is a new object.  While it is in view its id
+    never changes.
+    """
+    from livetrack.synth import SyntheticScene
+
+    scene = SyntheticScene(n_objects=3, seed=1, reenter=True)
+    tracker = _default_tracker()
+    spans = [s for s in _visible_spans(scene, 0) if s[0] == "visible"]
+    assert len(spans) == 2 and spans[1][1] - spans[0][2] - 1 < tracker.max_misses
+    score, _ = _track_scene(scene, tracker=tracker)
+    assert score.coverage >= 0.85, score.coverage
+    ids = []
+    for _, first, last in spans:
+        seen = score.ids_of(0, first, last)
+        assert len(seen) >= 0.8 * (last - first), (first, last, len(seen))
+        assert score.switches(0, first, last) == 0
+        ids.append(seen[0])
+    ended = [e.frame for e in score.events if e.kind == "track_ended" and e.track_id == ids[0]]
+    # ended as it left (its last frames show a sliver at the border), before it came back
+    assert ended and spans[0][2] - 5 <= ended[0] < spans[1][1], (ended, spans)
+    assert ids[1] != ids[0]

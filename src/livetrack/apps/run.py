@@ -1,0 +1,452 @@
+"""``livetrack run`` and ``livetrack track-detections``: the main job from the command line.
+
+``run`` detects moving objects with a background model and the blob stage
+(:class:`livetrack.detect.motion.MotionDetector`), tracks them with a
+multi-object tracker (the lock / track / recover lifecycle of the seed thesis,
+section 3.2; :mod:`livetrack.track.multi`) and writes into ``--out``:
+
+- ``annotated.mp4``: boxes, ids, trails, a dashed box while a track coasts;
+- ``tracks.txt``: MOTChallenge rows ``frame,id,x,y,w,h,score,-1,-1,-1``
+  (1-based frames; Milan et al., "MOT16: A Benchmark for Multi-Object
+  Tracking", arXiv:1603.00831);
+- ``events.jsonl``: one JSON object per track started / lost / recovered / ended;
+- ``summary.json``: counts, per-stage timings, output paths (written atomically,
+  also when the run stops on an error or Ctrl-C).
+
+Without a source it runs on the built-in synthetic scene :data:`DEFAULT_SCENE`
+(an occluding pillar and an object that leaves and re-enters).
+
+``track-detections`` runs only the tracker, on a MOTChallenge detection file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import inspect
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from livetrack.apps.progress import frame_bar
+from livetrack.detect.motion import MotionDetector
+from livetrack.errors import ConfigError, SourceError
+from livetrack.io.events import EventLog
+from livetrack.io.sinks import ensure_dir
+from livetrack.io.sources import open_source
+from livetrack.motion.blobs import BlobConfig
+from livetrack.motion.registry import DEFAULT_MODEL, MODELS
+from livetrack.pipeline import AnnotatedVideoSink, FrameResult, MotTracksSink, Pipeline
+from livetrack.types import Detections, TrackState
+
+#: the scene ``livetrack run`` uses without a SOURCE: 5 objects, one hides behind a pillar,
+#: one leaves the image and comes back
+DEFAULT_SCENE = "synth:n_frames=300,n_objects=5,seed=0,occluder=True,reenter=True"
+#: ``--out`` default
+DEFAULT_OUT = "livetrack_run"
+#: options every background model accepts (see ``build_model``)
+_WRAPPER_OPTIONS = ("shadows", "illumination", "scene_cut")
+_PREFIXES = {"detector": "detector", "det": "detector", "model": "detector",
+             "tracker": "tracker", "track": "tracker", "blobs": "blobs", "blob": "blobs"}
+
+
+#: tracker parameters ``livetrack run`` sets for motion detections: a blob's score is the
+#: fraction of its box that is foreground (a shape measure, not a confidence), so the
+#: tracker's confidence thresholds, tuned on MOT15 detector scores, are switched off
+#: (``--param tracker.new_track_score=...`` still overrides them)
+MOTION_TRACKER_PARAMS: dict[str, Any] = {
+    "score_threshold": 0.0, "high_score": 0.0, "new_track_score": 0.0,
+}
+
+
+def _trackers():
+    from livetrack.track.registry import DEFAULT_TRACKER, TRACKERS
+
+    return TRACKERS, DEFAULT_TRACKER
+
+
+def _default_tracker() -> str:
+    return _trackers()[1]
+
+
+def tracker_parameter_names(name: str) -> set[str]:
+    """Keyword parameters tracker ``name`` accepts (a preset forwarding ``**params`` to
+    :class:`~livetrack.track.multi.MultiTracker` accepts the tracker's too)."""
+    trackers, _ = _trackers()
+    factory = trackers.factory(name)
+    names = {p.name for p in trackers.describe(name)}
+    params = inspect.signature(factory).parameters.values()
+    if any(p.kind is p.VAR_KEYWORD for p in params):
+        from livetrack.track.multi import MultiTracker
+
+        names |= {p for p in inspect.signature(MultiTracker).parameters if p != "self"}
+    return names
+
+
+# --------------------------------------------------------------------------- parameters
+
+
+def split_params(
+    params: dict[str, Any], detector: str, tracker: str
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """Route ``--param`` values to the background model, the tracker or the blob stage.
+
+    A name may carry a prefix (``detector.``, ``tracker.``, ``blobs.``); a bare
+    name goes to the one stage whose documented parameters include it.
+
+    Returns
+    -------
+    detector_params, tracker_params, blob_params : dict
+        Keyword arguments of each stage.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown prefix, a name no stage has, or a bare name two stages share.
+    """
+    det_names = {p.name for p in MODELS.describe(detector)} | set(_WRAPPER_OPTIONS)
+    trk_names = tracker_parameter_names(tracker)
+    blob_names = {f.name for f in dataclasses.fields(BlobConfig)}
+    out: dict[str, dict[str, Any]] = {"detector": {}, "tracker": {}, "blobs": {}}
+    for key, value in params.items():
+        prefix, dot, name = key.rpartition(".") if "." in key else ("", "", key)
+        if dot:
+            stage = _PREFIXES.get(prefix.lower())
+            if stage is None:
+                raise ConfigError(
+                    f"--param {key}: unknown prefix {prefix!r}; use detector., tracker. or blobs."
+                )
+        else:
+            stages = [s for s, names in (("detector", det_names), ("tracker", trk_names),
+                                         ("blobs", blob_names)) if name in names]
+            if not stages:
+                raise ConfigError(
+                    f"--param {key}: neither background model {detector!r}, tracker {tracker!r} "
+                    f"nor the blob stage has it; see `livetrack methods {detector}` "
+                    f"(blob stage: {', '.join(sorted(blob_names))})"
+                )
+            if len(stages) > 1:
+                raise ConfigError(
+                    f"--param {key}: both {' and '.join(stages)} have it; write "
+                    f"{stages[0]}.{key}=... or {stages[1]}.{key}=..."
+                )
+            stage = stages[0]
+        out[stage][name] = value
+    return out["detector"], out["tracker"], out["blobs"]
+
+
+def build_tracker(name: str | None = None, *, motion: bool = False, **params: Any):
+    """Build a multi-object tracker from :data:`livetrack.track.registry.TRACKERS`.
+
+    Parameters
+    ----------
+    name : str, optional
+        Registry name (default ``DEFAULT_TRACKER``).
+    motion : bool
+        The detections come from a motion detector: start from
+        :data:`MOTION_TRACKER_PARAMS` (for the parameters the tracker accepts).
+    **params
+        Tracker parameters (they override the motion defaults).
+    """
+    trackers, default = _trackers()
+    name = name or default
+    if motion:
+        accepted = tracker_parameter_names(name)
+        params = {k: v for k, v in MOTION_TRACKER_PARAMS.items() if k in accepted} | params
+    return trackers.build(name, **params)
+
+
+def build_detector(name: str = DEFAULT_MODEL, blobs: dict[str, Any] | None = None,
+                   **params: Any) -> MotionDetector:
+    """Build a :class:`MotionDetector` on background model ``name``."""
+    try:
+        blob_config = BlobConfig(**(blobs or {}))
+    except TypeError as exc:
+        raise ConfigError(f"blob stage: {exc}") from None
+    return MotionDetector(name, blobs=blob_config, **params)
+
+
+# --------------------------------------------------------------------------- run
+
+
+@dataclass
+class RunSummary:
+    """What ``livetrack run`` produced (also written to ``summary.json``)."""
+
+    source: str
+    detector: str
+    tracker: str
+    frames: int
+    detections: int
+    tracks: int
+    events: dict[str, int]
+    fps: float
+    timings: dict[str, dict[str, float]]
+    outputs: dict[str, str]
+    params: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    error: str | None = None
+    interrupted: bool = False
+
+
+def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        tmp.write_text(json.dumps(payload, indent=2) + "\n")
+        tmp.replace(path)
+    except OSError as exc:
+        raise SourceError(
+            f"{path}: cannot write the summary ({exc.strerror or exc}); choose another --out folder"
+        ) from None
+
+
+def run_track(
+    source: str | int | None = None,
+    detector: str = DEFAULT_MODEL,
+    tracker: str | None = None,
+    out_dir: str | Path = DEFAULT_OUT,
+    *,
+    params: dict[str, Any] | None = None,
+    max_frames: int | None = None,
+    progress: bool = True,
+    video: bool = True,
+    on_frame: Callable[[FrameResult], None] | None = None,
+) -> RunSummary:
+    """Detect and track moving objects in ``source``; write the four outputs into ``out_dir``.
+
+    Parameters
+    ----------
+    source : str, int or None
+        Any spec :func:`livetrack.io.sources.open_source` accepts; ``None`` runs
+        on :data:`DEFAULT_SCENE`.
+    detector : str
+        Background model name (``livetrack methods``).
+    tracker : str, optional
+        Tracker name in :data:`livetrack.track.registry.TRACKERS` (default
+        ``DEFAULT_TRACKER``).
+    out_dir : str or Path
+        Output folder (created).
+    params : dict, optional
+        Stage parameters, routed by :func:`split_params`.  The tracker starts from
+        :data:`MOTION_TRACKER_PARAMS`.
+    max_frames : int, optional
+        Stop after this many frames.
+    progress : bool
+        Progress bar with fps on stderr.
+    video : bool
+        Write ``annotated.mp4``.
+    on_frame : callable, optional
+        Called with each :class:`livetrack.pipeline.FrameResult`.
+
+    Returns
+    -------
+    RunSummary
+        Also written to ``out_dir/summary.json``.
+
+    Raises
+    ------
+    LivetrackError
+        On a bad source, name, parameter or output folder.  ``summary.json`` and
+        every output written before a mid-run error stay valid.
+    """
+    trackers, default_tracker = _trackers()
+    tracker = tracker or default_tracker
+    trackers.entry(tracker)  # unknown name: one line listing the choices
+    MODELS.entry(detector)
+    if max_frames is not None and max_frames < 0:
+        raise ConfigError(f"--max-frames {max_frames}: must be >= 0")
+    det_params, trk_params, blob_params = split_params(params or {}, detector, tracker)
+    det = build_detector(detector, blob_params, **det_params)
+    trk = build_tracker(tracker, motion=True, **trk_params)
+    out = ensure_dir(out_dir)
+    spec = DEFAULT_SCENE if source is None else source
+    paths = {"tracks": out / "tracks.txt", "events": out / "events.jsonl"}
+    if video:
+        paths["video"] = out / "annotated.mp4"
+    summary_path = out / "summary.json"
+
+    with open_source(spec) as src:
+        total = src.frame_count if max_frames is None else min(
+            max_frames, src.frame_count or max_frames)
+        sinks: list[Any] = []
+        pipe: Pipeline | None = None
+        error: str | None = None
+        interrupted = False
+        try:
+            sinks.append(MotTracksSink(paths["tracks"]))
+            sinks.append(EventLog(paths["events"]))
+            if video:
+                sinks.append(AnnotatedVideoSink(paths["video"], src.fps,
+                                                caption=f"{detector} + {tracker}"))
+            pipe = Pipeline(src, det, trk, sinks=sinks)
+            with frame_bar(total, f"run {detector}+{tracker}", progress) as bar:
+                def tick(result: FrameResult) -> None:
+                    bar.update(1)
+                    fps = pipe.stats.fps
+                    if fps > 0:
+                        bar.set_postfix(fps=f"{fps:.0f}", tracks=len(result.tracks), refresh=False)
+                    if on_frame is not None:
+                        on_frame(result)
+
+                pipe.run(max_frames, tick)
+            error = getattr(src, "error", None)
+        except KeyboardInterrupt:
+            interrupted = True
+            raise
+        except Exception as exc:
+            error = str(exc)
+            raise
+        finally:
+            if pipe is None:  # a sink failed to open: close the ones that did
+                for s in sinks:
+                    s.close()
+            summary = RunSummary(
+                source=str(spec),
+                detector=detector,
+                tracker=tracker,
+                frames=pipe.stats.frames if pipe else 0,
+                detections=pipe.stats.detections if pipe else 0,
+                tracks=len(pipe.stats.track_ids) if pipe else 0,
+                events=dict(sorted(pipe.stats.events.items())) if pipe else {},
+                fps=round(pipe.stats.fps, 2) if pipe else 0.0,
+                timings=pipe.timing_table() if pipe else {},
+                outputs={k: str(p) for k, p in paths.items() if p.exists()},
+                error=error,
+                interrupted=interrupted,
+                params={"detector": det_params, "tracker": trk_params, "blobs": blob_params},
+            )
+            _write_json_atomic(summary_path, asdict(summary))
+    return summary
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack run``."""
+    default_tracker = _default_tracker()
+    p.add_argument("source", nargs="?", default=None,
+                   help="video file, image folder or glob, camera index, rtsp/http URL or "
+                        "'synth:...' (default: the built-in synthetic scene)")
+    p.add_argument("--detector", default=DEFAULT_MODEL,
+                   help=f"background model (default: {DEFAULT_MODEL}; see `livetrack methods`)")
+    p.add_argument("--tracker", default=default_tracker,
+                   help=f"multi-object tracker (default: {default_tracker})")
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: ./{DEFAULT_OUT})")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
+                        "(repeatable)")
+    p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def command(args: argparse.Namespace) -> int:
+    """``livetrack run``: print where the outputs are; 0 on success."""
+    from livetrack.cli import parse_params
+
+    s = run_track(
+        args.source,
+        args.detector,
+        args.tracker,
+        args.out,
+        params=parse_params(args.param),
+        max_frames=args.max_frames,
+        progress=not args.quiet,
+        video=not getattr(args, "no_video", False),
+    )
+    counts = ", ".join(f"{k.removeprefix('track_')} {v}" for k, v in s.events.items()) or "none"
+    print(f"{s.frames} frames, {s.detections} detections, {s.tracks} tracks, {s.fps:.0f} fps "
+          f"({s.detector} + {s.tracker}); events: {counts}")
+    for key in ("video", "tracks", "events"):
+        if key in s.outputs:
+            print(f"{key + ':':<8} {s.outputs[key]}")
+    print(f"summary: {Path(args.out) / 'summary.json'}")
+    if s.error:
+        print(f"livetrack: warning: {s.error}", file=sys.stderr)
+    return 0
+
+
+# --------------------------------------------------------------------------- track-detections
+
+
+def track_detections(
+    det_path: str | Path,
+    out_path: str | Path,
+    tracker: str | None = None,
+    *,
+    params: dict[str, Any] | None = None,
+    frames: int | None = None,
+) -> dict[str, Any]:
+    """Track a MOTChallenge detection file and write the tracks file.
+
+    Parameters
+    ----------
+    det_path : str or Path
+        ``det.txt`` (``frame,-1,x,y,w,h,score,...``, 1-based frames).
+    out_path : str or Path
+        Output tracks file (written atomically).
+    tracker : str, optional
+        Tracker name (default ``DEFAULT_TRACKER``).
+    params : dict, optional
+        Tracker parameters.
+    frames : int, optional
+        Sequence length; default the last frame holding a detection.  Frames
+        without detections are given to the tracker as empty sets.
+
+    Returns
+    -------
+    dict
+        ``frames``, ``detections``, ``tracks`` (distinct ids), ``rows``, ``updates_per_s``.
+    """
+    import time
+
+    from livetrack.io.mot import read_mot_detections, track_rows, write_mot_tracks
+
+    trackers, default_tracker = _trackers()
+    name = tracker or default_tracker
+    trk = trackers.build(name, **(params or {}))
+    out_path = Path(out_path)
+    ensure_dir(out_path.parent)
+    dets = read_mot_detections(det_path)
+    n = frames if frames is not None else max(dets, default=0)
+    rows: list[tuple[int, int, float, float, float, float, float]] = []
+    ids: set[int] = set()
+    n_det = 0
+    elapsed = 0.0
+    empty = Detections.empty()
+    for f in range(1, n + 1):
+        d = dets.get(f, empty)
+        n_det += len(d)
+        t0 = time.perf_counter()
+        tracks = trk.update(d)
+        elapsed += time.perf_counter() - t0
+        tracks = [t for t in tracks if t.state is TrackState.TRACKING]
+        ids.update(t.id for t in tracks)
+        rows.extend(track_rows(f, tracks))
+    write_mot_tracks(out_path, rows)
+    return {"tracker": name, "frames": n, "detections": n_det, "tracks": len(ids),
+            "rows": len(rows), "updates_per_s": round(n / elapsed, 1) if elapsed > 0 else 0.0,
+            "out": str(out_path)}
+
+
+def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack track-detections``."""
+    default_tracker = _default_tracker()
+    p.add_argument("det_txt", metavar="DET_TXT", help="MOTChallenge detection file (det.txt)")
+    p.add_argument("--out", required=True, metavar="TRACKS_TXT", help="tracks file to write")
+    p.add_argument("--tracker", default=default_tracker,
+                   help=f"multi-object tracker (default: {default_tracker})")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="tracker parameter (repeatable)")
+    p.add_argument("--frames", type=int, help="sequence length (default: last frame with a detection)")
+
+
+def track_detections_command(args: argparse.Namespace) -> int:
+    """``livetrack track-detections``: print the counts; 0 on success."""
+    from livetrack.cli import parse_params
+
+    r = track_detections(args.det_txt, args.out, args.tracker, params=parse_params(args.param),
+                         frames=args.frames)
+    print(f"{r['frames']} frames, {r['detections']} detections -> {r['tracks']} tracks "
+          f"({r['rows']} rows, {r['updates_per_s']:.0f} updates/s, {r['tracker']}): {r['out']}")
+    return 0

@@ -542,12 +542,16 @@ class MotTracksSink:
     path : str or Path
         The output text file.
     states : iterable of TrackState
-        Which reported tracks to write; default ``TRACKING`` only (coasting
-        predictions are not observations).
+        Which reported tracks to write; default every track the tracker reports
+        except tentative ones: matched (``TRACKING``) and the coasting
+        (``RECOVERY``) boxes the tracker chooses to report.  Pass
+        ``(TrackState.TRACKING,)`` to keep matched boxes only.
     """
 
     def __init__(
-        self, path: str | Path, states: Iterable[TrackState] = (TrackState.TRACKING,)
+        self,
+        path: str | Path,
+        states: Iterable[TrackState] = (TrackState.TRACKING, TrackState.RECOVERY),
     ) -> None:
         from livetrack.io.mot import MotTrackWriter
 

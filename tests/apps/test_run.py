@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -223,9 +224,33 @@ def test_every_registered_tracker_runs(tmp_path):
         assert r["frames"] == 15 and r["rows"] > 0, name
 
 
-def test_track_detections_on_mot15(shared_data, tmp_path):
-    det = shared_data / "mot" / "mot15" / "TUD-Campus" / "det" / "det.txt"
-    if not det.is_file():
-        pytest.skip(f"{det} is absent")
-    r = track_detections(det, tmp_path / "tud.txt", frames=71)
-    assert r["frames"] == 71 and r["tracks"] >= 5 and r["rows"] > 200
+def _mot15_gt(shared_data, seq: str):
+    if seq == "TUD-Campus":
+        import motmetrics
+
+        return Path(motmetrics.__file__).parent / "data" / "TUD-Campus" / "gt.txt"
+    return shared_data / "mot" / "mot15" / seq / "gt" / "gt.txt"
+
+
+@pytest.mark.parametrize("seq", ["TUD-Campus", "KITTI-17"])
+def test_track_detections_on_mot15_meets_the_targets(shared_data, tmp_path, capsys, seq):
+    """The CLI path (size and length from the sequence, every reported track written)
+    reproduces the tuned tracker: HOTA >= 50 and MOTA >= 65 online, better offline."""
+    from livetrack.eval.mot import evaluate_mot
+    from livetrack.io.mot import MOT15_SEQINFO
+
+    det = shared_data / "mot" / "mot15" / seq / "det" / "det.txt"
+    gt = _mot15_gt(shared_data, seq)
+    if not det.is_file() or not gt.is_file():
+        pytest.skip(f"MOT15 {seq} detections or ground truth not found ({det}, {gt})")
+    w, h, n = MOT15_SEQINFO[seq]
+    scores = []
+    for extra in ([], ["--offline"]):
+        out = tmp_path / f"{seq}{''.join(extra)}.txt"
+        args = _parse(add_track_detections_arguments, [str(det), "--out", str(out), *extra])
+        assert track_detections_command(args) == 0
+        assert f"{n} frames" in capsys.readouterr().out
+        scores.append(evaluate_mot(gt, out, (w, h)))
+    online, offline = scores
+    assert online["hota"] >= 50.0 and online["mota"] >= 65.0, online
+    assert offline["hota"] >= online["hota"] and offline["mota"] >= online["mota"], offline

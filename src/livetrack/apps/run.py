@@ -33,7 +33,7 @@ from typing import Any
 
 from livetrack.apps.progress import frame_bar
 from livetrack.detect.motion import MotionDetector
-from livetrack.errors import ConfigError, SourceError
+from livetrack.errors import ConfigError, LivetrackError, SourceError
 from livetrack.io.events import EventLog
 from livetrack.io.sinks import ensure_dir
 from livetrack.io.sources import open_source
@@ -369,6 +369,20 @@ def command(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- track-detections
 
 
+def _sequence_info(det_path: Path) -> tuple[tuple[int, int] | None, int | None]:
+    """Image size and length of the MOTChallenge sequence holding ``<SEQ>/det/det.txt``
+    (from its ``seqinfo.ini`` or the known MOT15 sequences), else ``(None, None)``."""
+    from livetrack.io.mot import open_mot_sequence
+
+    if det_path.parent.name != "det":
+        return None, None
+    try:
+        seq = open_mot_sequence(det_path.parent.parent)
+    except LivetrackError:
+        return None, None
+    return seq.size, seq.length
+
+
 def track_detections(
     det_path: str | Path,
     out_path: str | Path,
@@ -376,8 +390,13 @@ def track_detections(
     *,
     params: dict[str, Any] | None = None,
     frames: int | None = None,
+    size: tuple[int, int] | None = None,
+    offline: bool = False,
 ) -> dict[str, Any]:
     """Track a MOTChallenge detection file and write the tracks file.
+
+    Every track the tracker reports is written (confirmed tracks matched in the
+    frame and, as the tracker is tuned for, confidently coasting ones).
 
     Parameters
     ----------
@@ -390,43 +409,69 @@ def track_detections(
     params : dict, optional
         Tracker parameters.
     frames : int, optional
-        Sequence length; default the last frame holding a detection.  Frames
-        without detections are given to the tracker as empty sets.
+        Sequence length; default the sequence's ``seqLength`` when ``det_path``
+        is ``<SEQ>/det/det.txt`` of a known sequence, else the last frame holding
+        a detection.  Frames without detections are given to the tracker empty.
+    size : (int, int), optional
+        Image ``(width, height)``, so that tracks coasting out of the image end;
+        default the sequence's size when known, else unknown.
+    offline : bool
+        Apply the offline pass :func:`livetrack.track.offline.postprocess` (gap
+        interpolation, short tracks dropped) before writing.
 
     Returns
     -------
     dict
-        ``frames``, ``detections``, ``tracks`` (distinct ids), ``rows``, ``updates_per_s``.
+        ``tracker``, ``frames``, ``detections``, ``tracks`` (distinct ids),
+        ``rows``, ``updates_per_s``, ``out``.
+
+    Raises
+    ------
+    LivetrackError
+        Unknown tracker or parameter, malformed detection line (named), or an
+        output that cannot be written; nothing is written then.
     """
     import time
+
+    import numpy as np
 
     from livetrack.io.mot import read_mot_detections, track_rows, write_mot_tracks
 
     trackers, default_tracker = _trackers()
     name = tracker or default_tracker
-    trk = trackers.build(name, **(params or {}))
-    out_path = Path(out_path)
-    ensure_dir(out_path.parent)
+    det_path, out_path = Path(det_path), Path(out_path)
+    seq_size, seq_length = _sequence_info(det_path)
+    size = size or seq_size
+    trk_params = dict(params or {})
+    if size is not None and "frame_size" in tracker_parameter_names(name):
+        trk_params.setdefault("frame_size", tuple(size))
+    trk = trackers.build(name, **trk_params)
+    ensure_dir(out_path.parent, "output folder of the tracks file")
     dets = read_mot_detections(det_path)
-    n = frames if frames is not None else max(dets, default=0)
+    n = frames if frames is not None else seq_length or max(dets, default=0)
+    if n < 0:
+        raise ConfigError(f"--frames {n}: must be >= 0")
     rows: list[tuple[int, int, float, float, float, float, float]] = []
-    ids: set[int] = set()
     n_det = 0
     elapsed = 0.0
     empty = Detections.empty()
+    reported = (TrackState.TRACKING, TrackState.RECOVERY)
     for f in range(1, n + 1):
         d = dets.get(f, empty)
         n_det += len(d)
         t0 = time.perf_counter()
         tracks = trk.update(d)
         elapsed += time.perf_counter() - t0
-        tracks = [t for t in tracks if t.state is TrackState.TRACKING]
-        ids.update(t.id for t in tracks)
-        rows.extend(track_rows(f, tracks))
-    write_mot_tracks(out_path, rows)
-    return {"tracker": name, "frames": n, "detections": n_det, "tracks": len(ids),
-            "rows": len(rows), "updates_per_s": round(n / elapsed, 1) if elapsed > 0 else 0.0,
-            "out": str(out_path)}
+        rows.extend(track_rows(f, [t for t in tracks if t.state in reported]))
+    table = np.asarray(rows, np.float64).reshape(-1, 7)
+    if offline:
+        from livetrack.track.offline import postprocess
+
+        table = postprocess(table)
+    write_mot_tracks(out_path, table)
+    return {"tracker": name, "frames": n, "detections": n_det,
+            "tracks": len(np.unique(table[:, 1])), "rows": len(table),
+            "updates_per_s": round(n / elapsed, 1) if elapsed > 0 else 0.0, "out": str(out_path)}
 
 
 def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
@@ -438,15 +483,22 @@ def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"multi-object tracker (default: {default_tracker})")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="tracker parameter (repeatable)")
-    p.add_argument("--frames", type=int, help="sequence length (default: last frame with a detection)")
+    p.add_argument("--frames", type=int,
+                   help="sequence length (default: seqinfo.ini / known MOT15 length, else the last "
+                        "frame with a detection)")
+    p.add_argument("--size", metavar="WxH",
+                   help="image size (default: from seqinfo.ini or the known MOT15 sequences)")
+    p.add_argument("--offline", action="store_true",
+                   help="offline pass: interpolate gaps, drop short tracks")
 
 
 def track_detections_command(args: argparse.Namespace) -> int:
     """``livetrack track-detections``: print the counts; 0 on success."""
-    from livetrack.cli import parse_params
+    from livetrack.cli import parse_params, parse_size
 
     r = track_detections(args.det_txt, args.out, args.tracker, params=parse_params(args.param),
-                         frames=args.frames)
+                         frames=args.frames, size=parse_size(args.size) if args.size else None,
+                         offline=args.offline)
     print(f"{r['frames']} frames, {r['detections']} detections -> {r['tracks']} tracks "
           f"({r['rows']} rows, {r['updates_per_s']:.0f} updates/s, {r['tracker']}): {r['out']}")
     return 0

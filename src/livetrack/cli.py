@@ -120,9 +120,8 @@ def cmd_eval_cdnet(args: argparse.Namespace) -> int:
 
     from livetrack.apps.progress import frame_bar
     from livetrack.eval.cdnet import evaluate_sequence
-    from livetrack.motion.registry import build_model
-
     from livetrack.io.cdnet import read_cdnet_sequence
+    from livetrack.motion.registry import build_model
 
     cv2.setNumThreads(1)
     params = parse_params(args.param)
@@ -216,6 +215,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _model_options(p)
     p.set_defaults(func=cmd_detect)
+
+    p = sub.add_parser("run", help="the main job: detect and track every moving object")
+    _lazy(p, "livetrack.apps.run")
+    p = sub.add_parser("track-detections", help="multi-object tracking of a MOTChallenge detection file")
+    _lazy(p, "livetrack.apps.run", prefix="track_detections_")
 
     p = sub.add_parser("eval", help="benchmark protocols")
     esub = p.add_subparsers(dest="protocol", required=True, metavar="PROTOCOL")

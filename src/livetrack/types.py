@@ -7,7 +7,7 @@ single type every detector returns (boxes in ``xyxy`` float pixels).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -128,7 +128,7 @@ class Detections:
         )
 
 
-class TrackState(str, Enum):
+class TrackState(StrEnum):
     """Lifecycle state of a track (seed thesis, section 3.2).
 
     ``LOCKING``: tentative, not yet confirmed by enough hits.

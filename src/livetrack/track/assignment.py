@@ -64,29 +64,36 @@ _EMPTY_PAIRS = np.zeros((0, 2), np.intp)
 
 def _overlap(
     a: np.ndarray, b: np.ndarray, generalised: bool = False, buffer: np.ndarray | None = None
-) -> np.ndarray:
-    """Pairwise IoU (or GIoU) of ``(N, 4)`` and ``(M, 4)`` ``xyxy`` boxes, in few numpy calls."""
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Pairwise IoU and (if ``generalised``) GIoU of ``(N, 4)`` and ``(M, 4)`` ``xyxy`` boxes.
+
+    Written as a few broadcast operations on ``(N, 1)`` and ``(M,)`` coordinate vectors: the
+    tracker calls it every frame on small matrices, where the number of numpy calls, not the
+    arithmetic, sets the cost.  Degenerate boxes (``x2 < x1``) count as empty.
+    """
     a = np.asarray(a, np.float64).reshape(-1, 4)
     b = np.asarray(b, np.float64).reshape(-1, 4)
-    A = a[:, None, :]
-    B = b[None, :, :]
     if buffer is not None:
         grow = np.asarray(buffer, np.float64).reshape(-1, 1, 1)
-        A = _widen(A, grow)
-        B = _widen(B, grow)
-    hi = np.minimum(A, B)  # (N, M, 4): inner x1, y1 are in mx, inner x2, y2 in hi
-    mx = np.maximum(A, B)
-    inter = np.maximum(hi[..., 2] - mx[..., 0], 0.0) * np.maximum(hi[..., 3] - mx[..., 1], 0.0)
-    wa = np.maximum(A[..., 2:] - A[..., :2], 0.0)
-    wb = np.maximum(B[..., 2:] - B[..., :2], 0.0)
-    union = wa[..., 0] * wa[..., 1] + wb[..., 0] * wb[..., 1] - inter
-    ok = union > 0
-    iou = np.divide(inter, union, out=np.zeros_like(inter), where=ok)
+        A = _widen(a[:, None, :], grow)
+        B = _widen(b[None, :, :], grow)
+        ax1, ay1, ax2, ay2 = A[..., 0], A[..., 1], A[..., 2], A[..., 3]
+        bx1, by1, bx2, by2 = B[..., 0], B[..., 1], B[..., 2], B[..., 3]
+    else:
+        at = a.T[:, :, None]  # (4, N, 1)
+        ax1, ay1, ax2, ay2 = at
+        bx1, by1, bx2, by2 = b.T  # (M,) each
+    iw = np.minimum(ax2, bx2) - np.maximum(ax1, bx1)
+    ih = np.minimum(ay2, by2) - np.maximum(ay1, by1)
+    inter = np.maximum(iw, 0.0) * np.maximum(ih, 0.0)
+    area_a = np.maximum(ax2 - ax1, 0.0) * np.maximum(ay2 - ay1, 0.0)
+    area_b = np.maximum(bx2 - bx1, 0.0) * np.maximum(by2 - by1, 0.0)
+    union = area_a + area_b - inter
+    iou = inter / np.maximum(union, 1e-12)  # union 0 only for two empty boxes: IoU 0
     if not generalised:
-        return iou
-    hull = (mx[..., 2] - hi[..., 0]) * (mx[..., 3] - hi[..., 1])
-    gap = np.divide(hull - union, hull, out=np.zeros_like(inter), where=hull > 0)
-    return iou - gap
+        return iou, None
+    hull = (np.maximum(ax2, bx2) - np.minimum(ax1, bx1)) * (np.maximum(ay2, by2) - np.minimum(ay1, by1))
+    return iou, iou - (hull - union) / np.maximum(hull, 1e-12)
 
 
 def _widen(box: np.ndarray, ratio: np.ndarray) -> np.ndarray:
@@ -121,7 +128,7 @@ def iou_matrix(a: np.ndarray, b: np.ndarray, buffer: np.ndarray | None = None) -
     >>> iou_matrix(np.array([[0, 0, 2, 2]]), np.array([[1, 0, 3, 2], [5, 5, 6, 6]]))
     array([[0.33333333, 0.        ]])
     """
-    return _overlap(a, b, False, buffer)
+    return _overlap(a, b, False, buffer)[0]
 
 
 def giou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -145,7 +152,7 @@ def giou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     >>> giou_matrix(np.array([[0, 0, 1, 1]]), np.array([[2, 0, 3, 1]]))
     array([[-0.33333333]])
     """
-    return _overlap(a, b, True)
+    return _overlap(a, b, True)[1]
 
 
 def centre_distance(a: np.ndarray, b: np.ndarray, normalise: bool = True) -> np.ndarray:

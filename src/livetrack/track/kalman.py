@@ -205,9 +205,9 @@ def _cwpa(t: float) -> np.ndarray:
 def xyxy_to_z(xyxy: np.ndarray, size: str = "wh") -> np.ndarray:
     """Boxes ``(N, 4)`` ``x1, y1, x2, y2`` -> measurements ``(cx, cy, w, h)`` or ``(cx, cy, s, r)``."""
     b = np.asarray(xyxy, dtype=np.float64)
-    z = np.empty(b.shape, np.float64)
-    z[:, :2] = (b[:, :2] + b[:, 2:]) * 0.5
-    z[:, 2:] = b[:, 2:] - b[:, :2]
+    lo = b[:, :2]
+    hi = b[:, 2:]
+    z = np.concatenate(((lo + hi) * 0.5, hi - lo), axis=1)
     if size == "area_aspect":
         w = z[:, 2].copy()
         h = np.maximum(z[:, 3], 1e-6)
@@ -225,7 +225,8 @@ def z_to_xyxy(z: np.ndarray, size: str = "wh") -> np.ndarray:
         half = np.stack([np.sqrt(s * r), np.sqrt(s / r)], axis=1) * 0.5
     else:
         half = np.maximum(z[:, 2:4], 0.0) * 0.5
-    return np.concatenate([z[:, :2] - half, z[:, :2] + half], axis=1)
+    c = z[:, :2]
+    return np.concatenate((c - half, c + half), axis=1)
 
 
 def _pair(value: float | tuple[float, float] | list[float], name: str) -> np.ndarray:
@@ -307,6 +308,7 @@ class BatchKalman:
         self._diag_n = np.arange(self.n)
         self._diag_z = np.arange(_DIM_Z)
         self._r_var_unit = self._r_std**2
+        self._min_size = np.array([1.0, 1.0]) if size == "wh" else np.array([1.0, 1e-3])
         self.set_dt(dt)
         self.x = np.zeros((0, self.n))
         self.P = np.zeros((0, self.n, self.n))
@@ -346,7 +348,7 @@ class BatchKalman:
     def _r_var(self, z: np.ndarray) -> np.ndarray:
         """``diag R`` ``(N, 4)`` at boxes ``z`` (the fast path of ``measurement_std ** 2``)."""
         if self.size_scaled and self.size == "wh":
-            return np.maximum(z[:, 2] * z[:, 3], 1.0)[:, None] * self._r_var_unit
+            return (z[:, 2] * z[:, 3])[:, None] * self._r_var_unit  # sizes are >= 1
         r = self.measurement_std(z)
         return r * r
 
@@ -373,19 +375,25 @@ class BatchKalman:
 
     # ----------------------------------------------------------------- filter
     def predict(self) -> None:
-        """Propagate every track one ``dt``: ``x <- F x``, ``P <- F P F^T + Q``."""
+        """Propagate every track one ``dt``: ``x <- F x``, ``P <- F P F^T + Q``.
+
+        Widths and heights (areas and aspects) are kept >= 1 (1e-3) so that a coasting box
+        whose size was shrinking cannot turn inside out.
+        """
         if not len(self.x):
             return
-        self.x = self.x @ self.Ft
+        x = self.x @ self.Ft
+        size = x[:, 2:4]
+        np.maximum(size, self._min_size, out=size)
         P = self.F @ self.P @ self.Ft
         if not self.size_scaled:
             P += self._q_pattern
         elif self.size == "wh":  # isotropic scale g = sqrt(w h): Q = pattern * g^2
-            g2 = np.maximum(self.x[:, 2] * self.x[:, 3], 1.0)
-            P += self._q_pattern * g2[:, None, None]
+            P += self._q_pattern * (x[:, 2] * x[:, 3])[:, None, None]
         else:
-            sv = np.tile(self._scale(self.x[:, :_DIM_Z]), self.k)  # (N, n) scale per state row
+            sv = np.tile(self._scale(x[:, :_DIM_Z]), self.k)  # (N, n) scale per state row
             P += self._q_pattern * (sv[:, :, None] * sv[:, None, :])
+        self.x = x
         self.P = P
 
     def innovation_var(self, index: np.ndarray | None = None) -> np.ndarray:
@@ -419,9 +427,8 @@ class BatchKalman:
             return
         x = self.x[index]
         P = self.P[index]
-        s = P[:, self._diag_z, self._diag_z] + self._r_var(x[:, :_DIM_Z])  # diag(S), (M, 4)
-        PHt = P[:, :, :_DIM_Z]  # P H^T, (M, n, 4)
-        K = PHt / s[:, None, :]  # P H^T S^-1
+        s = P[:, self._diag_z, self._diag_z] + self._r_var(x)  # diag(S), (M, 4)
+        K = P[:, :, :_DIM_Z] / s[:, None, :]  # P H^T S^-1, (M, n, 4)
         y = np.asarray(z, np.float64) - x[:, :_DIM_Z]
         self.x[index] = x + (K @ y[:, :, None])[:, :, 0]
         self.P[index] = P - K @ P[:, :_DIM_Z, :]  # P - K H P

@@ -77,6 +77,23 @@ _BUFFER_CAP = 4  # recovery_buffer grows for at most this many missed frames
 # columns of the integer and float bookkeeping arrays (one row per live track)
 _ID, _ST, _HITS, _MISS, _AGE = range(5)
 _SCORE, _FIT = 0, 1  # then the last matched detection box in columns 2:6
+
+#: next state indexed by ``state * 4 + matched * 2 + (hits >= min_hits)``
+_NEXT_STATE = np.array(
+    [
+        _LOCKING, _LOCKING, _LOCKING, _TRACKING,  # LOCKING: confirmed once matched enough
+        _RECOVERY, _RECOVERY, _TRACKING, _TRACKING,  # TRACKING: lost when unmatched
+        _RECOVERY, _RECOVERY, _TRACKING, _TRACKING,  # RECOVERY: recovered when matched
+    ],
+    np.int64,
+)
+
+
+def _nz(mask: np.ndarray) -> np.ndarray:
+    """Indices of the true entries of a 1-D mask (``np.flatnonzero`` without its overhead)."""
+    return mask.nonzero()[0]
+
+
 _EVENT = {
     (_LOCKING, _TRACKING): "track_started",
     (_TRACKING, _RECOVERY): "track_lost",
@@ -88,8 +105,15 @@ class MultiTracker:
     """Kalman + assignment multi-object tracker with the LOCKING / TRACKING / RECOVERY lifecycle.
 
     The defaults are tuned on the MOT15 Faster R-CNN detections of TUD-Campus and KITTI-17
-    (``benchmarks/mot_sweep.py`` prints the table); the registry's ``"sort"`` preset is the
-    plain SORT configuration for comparison.
+    (HOTA 57.1 / 50.7, MOTA 70.8 / 66.5; ``benchmarks/mot_sweep.py`` prints the table with
+    one lever changed at a time); the registry's ``"sort"`` preset is plain SORT for
+    comparison.  The levers that matter there, in order: smoothing (``process_noise`` small
+    against ``measurement_noise``: the detector's boxes jitter by about 8 % of the box size,
+    and the filtered box matches the ground truth better than the raw one), reporting a
+    coasting box only while the track has been predictable (``report_coasting`` with
+    ``coast_iou``) and inside the frame, starting tracks only on confident detections
+    (``new_track_score``) while any detection may extend one, and GIoU so that a drifted
+    prediction can still re-acquire its object.
 
     Parameters
     ----------
@@ -104,11 +128,11 @@ class MultiTracker:
     process_noise : float or (float, float)
         Standard deviation of the model's white noise (acceleration for ``"cv"``) of the centre
         and of the size, in box sizes ``sqrt(w h)`` per frame squared when ``size_scaled`` else
-        in pixels.  Only its ratio to ``measurement_noise`` matters for the estimate: smaller
-        means smoother boxes and steadier velocities.
+        in pixels.  Only its ratio to ``measurement_noise`` shapes the estimate: smaller means
+        smoother boxes and steadier velocities, larger follows manoeuvres sooner.
     measurement_noise : float or (float, float)
         Standard deviation of the detector's error on the centre and on the size, in box sizes
-        (or pixels).
+        (or pixels); the defaults are the errors measured on the MOT15 detections.
     init_rate_std : float
         Standard deviation of a new track's unknown velocity, in box sizes per frame (or pixels).
     size_scaled : bool
@@ -117,18 +141,18 @@ class MultiTracker:
         Association cost: ``"iou"`` (``1 - IoU``), ``"giou"`` (``1 - GIoU``), ``"centre"``
         (centre distance in box sizes) or ``"mahalanobis"`` (squared Mahalanobis distance).
     max_cost : float or None
-        Gate: the largest cost a match may have; ``None`` uses the cost's default (IoU >= 0.3,
-        GIoU >= 0, 1 box size, the 99 % chi-square quantile).
+        Gate: the largest cost a match may have (1.2 = GIoU >= -0.2: boxes may be a little
+        apart); ``None`` uses the cost's own default (IoU >= 0.3, GIoU >= 0, 1 box size, the
+        99 % chi-square quantile).
     gating : float or None
         If set, additionally forbid pairs whose squared Mahalanobis distance exceeds the
-        chi-square quantile of this probability (e.g. 0.99); ``None`` disables it.
+        chi-square quantile of this probability (e.g. 0.999); ``None`` disables it.
     score_threshold : float
         Detections scoring below it are ignored.
     high_score : float
-        Detections scoring at least this go to the first association pass and may start
-        tracks; those between ``score_threshold`` and ``high_score`` are only offered to
-        tracks that were matched in the previous frame and are still unmatched, in a second
-        pass (ByteTrack).
+        Detections scoring at least this go to the first association pass; those between
+        ``score_threshold`` and ``high_score`` are only offered, in a second pass, to tracks
+        still unmatched that were matched in the previous frame (ByteTrack).
     new_track_score : float
         Minimum score of an unmatched detection to start a LOCKING track (at least
         ``high_score``).
@@ -140,11 +164,12 @@ class MultiTracker:
         Frames (from birth) within which those hits must come; ``None`` means ``min_hits``,
         i.e. consecutive hits.
     max_misses : int
-        Recovery time limit: frames a confirmed track may coast unmatched before it is deleted.
+        Recovery time limit: frames a confirmed track may coast unmatched before it ends.
     recovery_buffer : float
         IoU gate widening of a coasting track (``cost="iou"`` only): both boxes grow by this
-        fraction of their size per missed frame (buffered IoU, for at most 4 frames); the
-        Mahalanobis gate widens by itself as the predicted covariance grows.  0 disables it.
+        fraction of their size per missed frame (buffered IoU, for at most 4 frames).  The
+        Mahalanobis gate widens by itself as the predicted covariance grows, and GIoU keeps
+        scoring boxes that no longer overlap.  0 disables it.
     report_coasting : int
         Report a RECOVERY track's predicted box for at most this many missed frames (0 = only
         matched tracks are reported).
@@ -164,6 +189,17 @@ class MultiTracker:
         ``(width, height)`` of the frames (taken from ``image`` when :meth:`update` gets one):
         coasting boxes are reported only while inside the frame, and a coasting track whose
         centre leaves the frame ends.
+
+    Examples
+    --------
+    >>> from livetrack.types import Detections
+    >>> tracker = MultiTracker(frame_size=(640, 480))
+    >>> for t in range(3):
+    ...     tracks = tracker.update(Detections(np.array([[100 + 5 * t, 50, 140 + 5 * t, 130]])))
+    >>> [(tr.id, tr.state.value, tr.detection_index) for tr in tracks]
+    [(1, 'tracking', 0)]
+    >>> [e.kind for e in tracker.last_events]
+    []
     """
 
     def __init__(
@@ -316,8 +352,8 @@ class MultiTracker:
                 iou = iou_matrix(pred, boxes)
                 c = 1.0 - iou
         elif cost == "giou":
-            iou = iou_matrix(pred, boxes)
-            c = 1.0 - _overlap(pred, boxes, True)
+            iou, g = _overlap(pred, boxes, True)
+            c = 1.0 - g
         else:
             iou = iou_matrix(pred, boxes)
             c = centre_distance(pred, boxes) if cost == "centre" else None
@@ -384,9 +420,9 @@ class MultiTracker:
             if nd:
                 if self._two_pass:
                     high = score >= self.high_score
-                    hi = np.flatnonzero(high)
+                    hi = _nz(high)
                 else:
-                    hi = np.flatnonzero(score >= self.score_threshold)
+                    hi = _nz(score >= self.score_threshold)
                 if len(hi):
                     c, iou = self._first_pass(pred, xyxy[hi])
                     r, k = assign_pairs(c, self.max_cost)
@@ -394,9 +430,9 @@ class MultiTracker:
                     fit[r] = iou[r, k]
                 # ... then low-score ones with the still unmatched, recently matched tracks.
                 if self._two_pass:
-                    lo = np.flatnonzero((score >= self.score_threshold) & ~high)
+                    lo = _nz((score >= self.score_threshold) & ~high)
                     if len(lo):
-                        rows = np.flatnonzero(
+                        rows = _nz(
                             (det_of < 0) & (ints[:, _MISS] == 0) & (ints[:, _ST] != _LOCKING)
                         )
                         if len(rows):
@@ -407,7 +443,7 @@ class MultiTracker:
 
             # 3. Correct the matched tracks.
             matched = det_of >= 0
-            mi = np.flatnonzero(matched)
+            mi = _nz(matched)
             if len(mi):
                 dm = det_of[mi]
                 mb = xyxy[dm]
@@ -417,40 +453,46 @@ class MultiTracker:
                 f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
                 f[:, 2:] = mb
                 flts[mi] = f
-            flts[~matched, _SCORE] *= _COAST_DECAY
+            unmatched = ~matched
+            flts[unmatched, _SCORE] *= _COAST_DECAY
             ints[:, _HITS] += matched
-            ints[:, _MISS] = np.where(matched, 0, ints[:, _MISS] + 1)
+            miss = ints[:, _MISS]
+            miss += 1
+            miss *= unmatched
             ints[:, _AGE] += 1
 
-            # 4. Lifecycle transitions.
-            st = ints[:, _ST]
-            old = st.copy()
-            locking = old == _LOCKING
-            st[locking & (ints[:, _HITS] >= self.min_hits)] = _TRACKING
-            st[(old == _TRACKING) & ~matched] = _RECOVERY
-            st[(old == _RECOVERY) & matched] = _TRACKING
-            hopeless = (st == _LOCKING) & (
-                ints[:, _HITS] + (self.lock_window - 1 - ints[:, _AGE]) < self.min_hits
-            )
-            ended = (st == _RECOVERY) & (ints[:, _MISS] > self.max_misses)
-            if self.frame_size is not None:
+            # 4. Lifecycle transitions: one table lookup on (state, matched, hits >= min_hits).
+            old = ints[:, _ST].copy()
+            hits = ints[:, _HITS]
+            st = _NEXT_STATE[old * 4 + matched * 2 + (hits >= self.min_hits)]
+            ended = (st == _RECOVERY) & (miss > self.max_misses)
+            if self.frame_size is not None and st.max() == _RECOVERY:
                 w, h = self.frame_size
-                cx = kf.x[:, 0]
-                cy = kf.x[:, 1]
-                ended |= (st == _RECOVERY) & ((cx < 0) | (cx > w) | (cy < 0) | (cy > h))
-            changed = np.flatnonzero((st != old) | ended)
+                c = kf.x[:, :2]
+                ended |= (st == _RECOVERY) & ((c < 0).any(1) | (c[:, 0] > w) | (c[:, 1] > h))
+            dead = ended | (
+                (st == _LOCKING) & (hits + (self.lock_window - 1) - ints[:, _AGE] < self.min_hits)
+            )
+            ints[:, _ST] = st
+            changed = _nz((st != old) | ended)
             if len(changed):
                 ts = float(frame) if timestamp is None else float(timestamp)
-                for i in changed.tolist():
-                    box = pred[i].round(2).tolist()
-                    tid = int(ints[i, _ID])
-                    if st[i] != old[i]:
-                        events.append(Event(_EVENT[old[i], st[i]], frame, ts, tid, {"box": box}))
-                    if ended[i]:
+                boxes = pred[changed].round(2).tolist()
+                rows = zip(
+                    ints[changed, _ID].tolist(),
+                    old[changed].tolist(),
+                    st[changed].tolist(),
+                    ended[changed].tolist(),
+                    boxes,
+                    strict=True,
+                )
+                for tid, was, now, gone, box in rows:
+                    if now != was:
+                        events.append(Event(_EVENT[was, now], frame, ts, tid, {"box": box}))
+                    if gone:
                         events.append(Event("track_ended", frame, ts, tid, {"box": box}))
-            dead = hopeless | ended
             if dead.any():
-                keep = np.flatnonzero(~dead)
+                keep = _nz(~dead)
                 kf.keep(keep)
                 ints = self._int = ints[keep]
                 flts = self._flt = flts[keep]
@@ -460,7 +502,7 @@ class MultiTracker:
         if nd:
             free = score >= self.new_track_score
             free[det_of[det_of >= 0]] = False
-            new = np.flatnonzero(free)
+            new = _nz(free)
             if len(new):
                 self._start(new, xyxy[new], score[new], frame, timestamp, events)
                 det_of = np.concatenate([det_of, new])
@@ -497,14 +539,14 @@ class MultiTracker:
                 & (ints[:, _MISS] <= self.report_coasting)
                 & (self._flt[:, _FIT] >= self.coast_iou)
             )
-            if self.frame_size is not None:
+            if self.frame_size is not None and coast.any():
                 b = z_to_xyxy(self.kf.x[:, :4], self.size)
                 w, h = self.frame_size
                 coast &= (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= w) & (b[:, 3] <= h)
             show |= coast
         if self.report_tentative:
             show |= st == _LOCKING
-        rows = np.flatnonzero(show)
+        rows = _nz(show)
         if not len(rows):
             return []
         x = self.kf.x[rows]
@@ -514,11 +556,15 @@ class MultiTracker:
             use = d >= 0
             boxes[use] = self._flt[rows[use], 2:]
         vel = x[:, 4:6].astype(np.float32) if self._velocity else np.zeros((len(rows), 2), np.float32)
-        info = ints[rows].tolist()
-        scores = self._flt[rows, _SCORE].tolist()
-        dets = d.tolist()
         states = _STATES
         return [
-            Track(i[0], states[i[1]], boxes[j], vel[j], scores[j], i[4], i[2], i[3], dets[j])
-            for j, i in enumerate(info)
+            Track(i[0], states[i[1]], b, v, sc, i[4], i[2], i[3], k)
+            for i, b, v, sc, k in zip(
+                ints[rows].tolist(),
+                boxes,
+                vel,
+                self._flt[rows, _SCORE].tolist(),
+                d.tolist(),
+                strict=True,
+            )
         ]

@@ -24,6 +24,14 @@ wrappers convert from and to livetrack's ``xyxy`` float32.  OpenCV reports no
 confidence for these trackers (``getTrackingScore()`` is -1), so ``score`` is
 1.0 while OpenCV says the target is found and 0.0 otherwise; when lost the
 last good box is returned, as the interface asks.
+
+Two properties of these peers in OpenCV 5.1 worth knowing when reading their
+scores: KCF stops for good once its peak response falls below its default
+``detect_thresh`` (0.5), which on the shared OTB/VOT sequences happens within
+the first frames (it then reports ``ok=False`` with its last box); and MIL
+draws its samples from an internal random generator that ``cv2.setRNGSeed``
+does not reset, so its score varies between instances in one process (VOT
+ball1: AUC 0.14 to 0.80 over five runs).
 """
 
 from __future__ import annotations

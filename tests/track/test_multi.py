@@ -249,3 +249,81 @@ def test_registry_entries_build_and_document_their_parameters():
         TRACKERS.build("kalman", no_such_parameter=1)
     with pytest.raises(ConfigError):
         TRACKERS.build("sort", no_such_parameter=1)
+
+
+def _trace(tracker: MultiTracker, frames: list[Detections]) -> list:
+    out = []
+    for d in frames:
+        tracks = tracker.update(d)
+        out.append(
+            (
+                [
+                    (t.id, t.state, t.xyxy.round(3).tolist(), t.velocity.round(4).tolist(),
+                     round(t.score, 5), t.age, t.hits, t.misses, t.detection_index)
+                    for t in tracks
+                ],
+                [(e.kind, e.frame, e.track_id, e.data["box"]) for e in tracker.last_events],
+            )
+        )
+    return out
+
+
+def _bouncing(n: int = 12, frames: int = 150, seed: int = 0) -> list[Detections]:
+    rng = np.random.default_rng(seed)
+    p = rng.uniform([0, 0], [600, 440], (n, 2))
+    v = rng.normal(0, 4, (n, 2))
+    wh = rng.uniform(20, 90, (n, 2))
+    out = []
+    for _ in range(frames):
+        p = p + v
+        v[(p[:, 0] < 0) | (p[:, 0] > 600), 0] *= -1
+        v[(p[:, 1] < 0) | (p[:, 1] > 440), 1] *= -1
+        keep = rng.random(n) > 0.15
+        b = np.concatenate([p - wh / 2, p + wh / 2], axis=1)[keep] + rng.normal(0, 2, (int(keep.sum()), 4))
+        out.append(dets(b.tolist(), rng.uniform(0.5, 1.0, len(b)).tolist()))
+    return out
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {},
+        dict(cost="iou", max_cost=0.8, high_score=0.5, new_track_score=0.5),
+        dict(motion_model="ca", min_hits=3, lock_window=5, report_tentative=True),
+        dict(size_scaled=False, process_noise=1.0, measurement_noise=(2.0, 4.0), output_box="detection"),
+    ],
+)
+def test_numba_and_numpy_backends_give_the_same_tracks(kwargs):
+    pytest.importorskip("numba")
+    frames = _bouncing()
+    a = MultiTracker(frame_size=(600, 440), backend="numpy", **kwargs)
+    b = MultiTracker(frame_size=(600, 440), backend="numba", **kwargs)
+    assert (a.backend, b.backend) == ("numpy", "numba")
+    ta, tb = _trace(a, frames), _trace(b, frames)
+    assert sum(len(t) for t, _ in ta) > 500 and sum(len(e) for _, e in ta) > 20
+    assert ta == tb
+
+
+@pytest.mark.parametrize("seq", ["TUD-Campus", "KITTI-17"])
+def test_backends_agree_on_mot15(shared_data, seq):
+    pytest.importorskip("numba")
+    from livetrack.io.mot import MOT15_SEQINFO, read_mot_detections
+
+    path = shared_data / "mot" / "mot15" / seq / "det" / "det.txt"
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    w, h, n = MOT15_SEQINFO[seq]
+    d = read_mot_detections(path)
+    frames = [d.get(f, Detections.empty()) for f in range(1, n + 1)]
+    a = _trace(MultiTracker(frame_size=(w, h), backend="numpy"), frames)
+    b = _trace(MultiTracker(frame_size=(w, h), backend="numba"), frames)
+    assert a == b
+
+
+def test_backend_choice():
+    with pytest.raises(ConfigError, match="backend"):
+        MultiTracker(backend="cuda")
+    assert MultiTracker(cost="mahalanobis").backend == "numpy"  # auto falls back
+    assert MultiTracker(backend="numpy").backend == "numpy"
+    with pytest.raises(ConfigError, match="backend='numba'"):
+        MultiTracker(backend="numba", gating=0.99)

@@ -89,6 +89,246 @@ _NEXT_STATE = np.array(
 )
 
 
+# ------------------------------------------------------------------ compiled kernels
+# The same arithmetic as the numpy path, written as loops for numba (``backend="numba"``):
+# on the few tracks of a video frame, numpy spends its time in ~150 call overheads, which
+# these five kernels replace.  They are plain functions here and jitted on first use, so
+# importing this module never needs numba; the tests run both backends on the same input.
+
+
+def _k_predict(x, P, F, qpat, scaled):  # pragma: no cover - run compiled
+    """In place ``x <- F x`` (sizes >= 1), ``P <- F P F^T + Q``; returns the ``(N, 4)`` xyxy boxes."""
+    N, n = x.shape
+    row = np.empty(n)
+    tmp = np.empty((n, n))
+    pred = np.empty((N, 4))
+    for i in range(N):
+        for a in range(n):
+            acc = 0.0
+            for b in range(n):
+                acc += F[a, b] * x[i, b]
+            row[a] = acc
+        for a in range(n):
+            x[i, a] = row[a]
+        if x[i, 2] < 1.0:
+            x[i, 2] = 1.0
+        if x[i, 3] < 1.0:
+            x[i, 3] = 1.0
+        g2 = x[i, 2] * x[i, 3] if scaled else 1.0
+        for a in range(n):
+            for b in range(n):
+                acc = 0.0
+                for c in range(n):
+                    acc += F[a, c] * P[i, c, b]
+                tmp[a, b] = acc
+        for a in range(n):
+            for b in range(n):
+                acc = 0.0
+                for c in range(n):
+                    acc += tmp[a, c] * F[b, c]
+                P[i, a, b] = acc + qpat[a, b] * g2
+        hw = 0.5 * x[i, 2]
+        hh = 0.5 * x[i, 3]
+        pred[i, 0] = x[i, 0] - hw
+        pred[i, 1] = x[i, 1] - hh
+        pred[i, 2] = x[i, 0] + hw
+        pred[i, 3] = x[i, 1] + hh
+    return pred
+
+
+def _k_costs(pred, det, score, min_score, generalised):  # pragma: no cover - run compiled
+    """IoU of every track with every detection ``(N, M)``, and the first-pass cost.
+
+    The cost is ``1 - (G)IoU``, infinite (forbidden) for detections scoring below
+    ``min_score`` so that the assignment sees only the high-score ones.
+    """
+    N = pred.shape[0]
+    M = det.shape[0]
+    iou = np.empty((N, M))
+    cost = np.empty((N, M))
+    for i in range(N):
+        area_a = max(pred[i, 2] - pred[i, 0], 0.0) * max(pred[i, 3] - pred[i, 1], 0.0)
+        for j in range(M):
+            iw = min(pred[i, 2], det[j, 2]) - max(pred[i, 0], det[j, 0])
+            ih = min(pred[i, 3], det[j, 3]) - max(pred[i, 1], det[j, 1])
+            inter = max(iw, 0.0) * max(ih, 0.0)
+            area_b = max(det[j, 2] - det[j, 0], 0.0) * max(det[j, 3] - det[j, 1], 0.0)
+            union = area_a + area_b - inter
+            v = inter / max(union, 1e-12)
+            iou[i, j] = v
+            if score[j] < min_score:
+                cost[i, j] = np.inf
+            elif generalised:
+                hull = (max(pred[i, 2], det[j, 2]) - min(pred[i, 0], det[j, 0])) * (
+                    max(pred[i, 3], det[j, 3]) - min(pred[i, 1], det[j, 1])
+                )
+                cost[i, j] = 1.0 - (v - (hull - union) / max(hull, 1e-12))
+            else:
+                cost[i, j] = 1.0 - v
+    return iou, cost
+
+
+def _k_second_costs(iou, det_of, ints, score, low, high):  # pragma: no cover - run compiled
+    """Second-pass cost ``1 - IoU`` of the unmatched, recently matched, confirmed tracks
+    against the free low-score detections (``low <= score < high``); inf elsewhere.
+
+    Returns the cost and the number of admissible cells.
+    """
+    N, M = iou.shape
+    cost = np.full((N, M), np.inf)
+    taken = np.zeros(M, np.bool_)
+    for i in range(N):
+        if det_of[i] >= 0:
+            taken[det_of[i]] = True
+    count = 0
+    for i in range(N):
+        if det_of[i] >= 0 or ints[i, 3] != 0 or ints[i, 1] == 0:
+            continue
+        for j in range(M):
+            if not taken[j] and low <= score[j] < high:
+                cost[i, j] = 1.0 - iou[i, j]
+                count += 1
+    return cost, count
+
+
+def _k_correct(
+    x, P, r_unit, scaled, ints, flts, det_of, det, score, iou, table, min_hits, lock_window,
+    max_misses, frame_w, frame_h, new_score,
+):  # pragma: no cover - run compiled
+    """Kalman update of the matched tracks, bookkeeping and the lifecycle table, in place.
+
+    Returns the previous states, the tracks that ended, the tracks to delete and the
+    detections that may start new tracks (unmatched, scoring at least ``new_score``).
+    """
+    N, n = x.shape
+    M = det.shape[0]
+    old = ints[:, 1].copy()
+    ended = np.zeros(N, np.bool_)
+    dead = np.zeros(N, np.bool_)
+    free = np.empty(M, np.bool_)
+    for j in range(M):
+        free[j] = score[j] >= new_score
+    K = np.empty((n, 4))
+    Ph = np.empty((4, n))
+    y = np.empty(4)
+    for i in range(N):
+        j = det_of[i]
+        if j >= 0:
+            free[j] = False
+            g2 = x[i, 2] * x[i, 3] if scaled else 1.0
+            y[0] = 0.5 * (det[j, 0] + det[j, 2]) - x[i, 0]
+            y[1] = 0.5 * (det[j, 1] + det[j, 3]) - x[i, 1]
+            y[2] = (det[j, 2] - det[j, 0]) - x[i, 2]
+            y[3] = (det[j, 3] - det[j, 1]) - x[i, 3]
+            for c in range(4):
+                sc = P[i, c, c] + r_unit[c] * g2
+                for a in range(n):
+                    K[a, c] = P[i, a, c] / sc
+                for b in range(n):
+                    Ph[c, b] = P[i, c, b]
+            for a in range(n):
+                acc = 0.0
+                for c in range(4):
+                    acc += K[a, c] * y[c]
+                x[i, a] += acc
+                for b in range(n):
+                    acc = 0.0
+                    for c in range(4):
+                        acc += K[a, c] * Ph[c, b]
+                    P[i, a, b] -= acc
+            flts[i, 0] = score[j]
+            flts[i, 1] += 0.3 * (iou[i, j] - flts[i, 1])
+            for c in range(4):
+                flts[i, 2 + c] = det[j, c]
+            ints[i, 2] += 1
+            ints[i, 3] = 0
+        else:
+            flts[i, 0] *= 0.9
+            ints[i, 3] += 1
+        ints[i, 4] += 1
+        matched = 1 if j >= 0 else 0
+        confirmed = 1 if ints[i, 2] >= min_hits else 0
+        st = table[old[i] * 4 + matched * 2 + confirmed]
+        ints[i, 1] = st
+        if st == 2:
+            if ints[i, 3] > max_misses:
+                ended[i] = True
+            elif frame_w > 0 and (
+                x[i, 0] < 0 or x[i, 1] < 0 or x[i, 0] > frame_w or x[i, 1] > frame_h
+            ):
+                ended[i] = True
+        dead[i] = ended[i] or (
+            st == 0 and ints[i, 2] + (lock_window - 1) - ints[i, 4] < min_hits
+        )
+    return old, ended, dead, free
+
+
+def _k_report(
+    x, ints, flts, det_of, coast, coast_iou, tentative, frame_w, frame_h, raw
+):  # pragma: no cover - run compiled
+    """Rows to report and their float32 boxes and velocities (see ``MultiTracker._report``)."""
+    N, n = x.shape
+    show = np.zeros(N, np.bool_)
+    count = 0
+    for i in range(N):
+        st = ints[i, 1]
+        ok = st == 1 or (tentative and st == 0)
+        if not ok and st == 2 and coast > 0 and ints[i, 3] <= coast and flts[i, 1] >= coast_iou:
+            ok = True
+            if frame_w > 0:
+                hw = 0.5 * x[i, 2]
+                hh = 0.5 * x[i, 3]
+                ok = (
+                    x[i, 0] - hw >= 0 and x[i, 1] - hh >= 0
+                    and x[i, 0] + hw <= frame_w and x[i, 1] + hh <= frame_h
+                )
+        show[i] = ok
+        if ok:
+            count += 1
+    rows = np.empty(count, np.int64)
+    boxes = np.empty((count, 4), np.float32)
+    vel = np.zeros((count, 2), np.float32)
+    k = 0
+    for i in range(N):
+        if not show[i]:
+            continue
+        rows[k] = i
+        if raw and det_of[i] >= 0:
+            for c in range(4):
+                boxes[k, c] = flts[i, 2 + c]
+        else:
+            hw = 0.5 * max(x[i, 2], 0.0)
+            hh = 0.5 * max(x[i, 3], 0.0)
+            boxes[k, 0] = x[i, 0] - hw
+            boxes[k, 1] = x[i, 1] - hh
+            boxes[k, 2] = x[i, 0] + hw
+            boxes[k, 3] = x[i, 1] + hh
+        if n > 4:
+            vel[k, 0] = x[i, 4]
+            vel[k, 1] = x[i, 5]
+        k += 1
+    return rows, boxes, vel
+
+
+_KERNELS: tuple | None = None
+
+
+def _numba_kernels() -> tuple | None:
+    """The jitted kernels, compiled (or loaded from numba's cache) on first call; None without numba."""
+    global _KERNELS
+    if _KERNELS is None:
+        try:
+            import numba
+        except ImportError:
+            _KERNELS = ()
+        else:
+            jit = numba.njit(cache=True, nogil=True)
+            _KERNELS = tuple(
+                jit(f) for f in (_k_predict, _k_costs, _k_second_costs, _k_correct, _k_report)
+            )
+    return _KERNELS or None
+
+
 def _nz(mask: np.ndarray) -> np.ndarray:
     """Indices of the true entries of a 1-D mask (``np.flatnonzero`` without its overhead)."""
     return mask.nonzero()[0]
@@ -189,6 +429,12 @@ class MultiTracker:
         ``(width, height)`` of the frames (taken from ``image`` when :meth:`update` gets one):
         coasting boxes are reported only while inside the frame, and a coasting track whose
         centre leaves the frame ends.
+    backend : str
+        ``"numpy"`` (vectorised over tracks), ``"numba"`` (the same arithmetic in three
+        compiled kernels, several times faster on the few tracks of a video frame; needs
+        ``pip install numba``, and the first update compiles or loads them from numba's cache)
+        or ``"auto"`` (numba when it is installed and supports the configuration: ``size="wh"``,
+        ``cost`` IoU or GIoU, no ``gating``, no ``recovery_buffer``).  Both give the same tracks.
 
     Examples
     --------
@@ -228,6 +474,7 @@ class MultiTracker:
         output_box: str = "filtered",
         confirm_at_start: bool = True,
         frame_size: tuple[int, int] | None = None,
+        backend: str = "auto",
     ) -> None:
         if motion_model not in MOTION_MODELS:
             raise ConfigError(
@@ -274,6 +521,22 @@ class MultiTracker:
         if not (isinstance(recovery_buffer, int | float) and 0 <= recovery_buffer < np.inf):
             raise ConfigError(f"MultiTracker recovery_buffer={recovery_buffer!r} must be a number >= 0")
         self.frame_size = self._check_frame_size(frame_size)
+        if backend not in ("auto", "numpy", "numba"):
+            raise ConfigError(f"MultiTracker backend={backend!r} must be 'auto', 'numpy' or 'numba'")
+        compiled = (
+            size == "wh" and cost in ("iou", "giou") and gating is None and recovery_buffer == 0
+        )
+        if backend == "numba" and not compiled:
+            raise ConfigError(
+                "MultiTracker backend='numba' supports size='wh', cost 'iou' or 'giou', no gating "
+                "and no recovery_buffer; use backend='numpy' or 'auto' for this configuration"
+            )
+        self._kernels = None
+        if backend != "numpy" and compiled:
+            self._kernels = _numba_kernels()
+            if self._kernels is None and backend == "numba":
+                raise ConfigError("MultiTracker backend='numba' needs numba: pip install numba")
+        self.backend = "numba" if self._kernels is not None else "numpy"
 
         self.motion_model = motion_model
         self.size = size
@@ -400,17 +663,29 @@ class MultiTracker:
         if image is not None:
             self.frame_size = (int(image.shape[1]), int(image.shape[0]))
         self.frame += 1
-        frame = self.frame
+        events: list[Event] = []
+        if self._kernels is not None:
+            det_of, free, xyxy, score = self._step_compiled(detections, timestamp, events)
+        else:
+            det_of, free, xyxy, score = self._step_numpy(detections, timestamp, events)
+        # 5. Start LOCKING tracks on the unmatched high-score detections.
+        if free is not None:
+            new = _nz(free)
+            if len(new):
+                self._start(new, xyxy[new], score[new], self.frame, timestamp, events)
+                det_of = np.concatenate([det_of, new])
+        self.last_events = events
+        return self._report(det_of)
+
+    def _step_numpy(self, detections: Detections, timestamp, events):
+        """Steps 1-4 with numpy arrays over all tracks."""
         kf = self.kf
         ints = self._int
-        flts = self._flt
-        xyxy = detections.xyxy
-        score = detections.score
+        xyxy = detections.xyxy.astype(np.float64)
+        score = detections.score.astype(np.float64)
         n = len(ints)
         nd = len(score)
         det_of = np.full(n, -1, np.intp)
-        events: list[Event] = []
-
         if n:
             # 1. Predict every track with one batched Kalman step.
             kf.predict()
@@ -440,74 +715,116 @@ class MultiTracker:
                             r, k = assign_pairs(1.0 - iou, 1.0 - self.second_pass_iou)
                             det_of[rows[r]] = lo[k]
                             fit[rows[r]] = iou[r, k]
+            # 3. Correct the matched tracks, 4. advance the lifecycle.
+            old, st, ended, dead = self._correct(pred, det_of, xyxy, score, fit)
+            det_of = self._finish(pred, det_of, old, st, ended, dead, timestamp, events)
+        if not nd:
+            return det_of, None, xyxy, score
+        free = score >= self.new_track_score
+        free[det_of[det_of >= 0]] = False
+        return det_of, free, xyxy, score
 
-            # 3. Correct the matched tracks.
-            matched = det_of >= 0
-            mi = _nz(matched)
-            if len(mi):
-                dm = det_of[mi]
-                mb = xyxy[dm]
-                kf.update(mi, xyxy_to_z(mb, self.size))
-                f = flts[mi]
-                f[:, _SCORE] = score[dm]
-                f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
-                f[:, 2:] = mb
-                flts[mi] = f
-            unmatched = ~matched
-            flts[unmatched, _SCORE] *= _COAST_DECAY
-            ints[:, _HITS] += matched
-            miss = ints[:, _MISS]
-            miss += 1
-            miss *= unmatched
-            ints[:, _AGE] += 1
-
-            # 4. Lifecycle transitions: one table lookup on (state, matched, hits >= min_hits).
-            old = ints[:, _ST].copy()
-            hits = ints[:, _HITS]
-            st = _NEXT_STATE[old * 4 + matched * 2 + (hits >= self.min_hits)]
-            ended = (st == _RECOVERY) & (miss > self.max_misses)
-            if self.frame_size is not None and st.max() == _RECOVERY:
-                w, h = self.frame_size
-                c = kf.x[:, :2]
-                ended |= (st == _RECOVERY) & ((c < 0).any(1) | (c[:, 0] > w) | (c[:, 1] > h))
-            dead = ended | (
-                (st == _LOCKING) & (hits + (self.lock_window - 1) - ints[:, _AGE] < self.min_hits)
-            )
-            ints[:, _ST] = st
-            changed = _nz((st != old) | ended)
-            if len(changed):
-                ts = float(frame) if timestamp is None else float(timestamp)
-                boxes = pred[changed].round(2).tolist()
-                rows = zip(
-                    ints[changed, _ID].tolist(),
-                    old[changed].tolist(),
-                    st[changed].tolist(),
-                    ended[changed].tolist(),
-                    boxes,
-                    strict=True,
-                )
-                for tid, was, now, gone, box in rows:
-                    if now != was:
-                        events.append(Event(_EVENT[was, now], frame, ts, tid, {"box": box}))
-                    if gone:
-                        events.append(Event("track_ended", frame, ts, tid, {"box": box}))
-            if dead.any():
-                keep = _nz(~dead)
-                kf.keep(keep)
-                ints = self._int = ints[keep]
-                flts = self._flt = flts[keep]
-                det_of = det_of[keep]
-
-        # 5. Start LOCKING tracks on the unmatched high-score detections.
+    def _step_compiled(self, detections: Detections, timestamp, events):
+        """Steps 1-4 in the numba kernels (the same arithmetic as :meth:`_step_numpy`)."""
+        k_predict, k_costs, k_second, k_correct, _ = self._kernels
+        kf = self.kf
+        ints = self._int
+        xyxy = detections.xyxy.astype(np.float64)
+        score = detections.score.astype(np.float64)
+        n = len(ints)
+        nd = len(score)
+        det_of = np.full(n, -1, np.intp)
+        if not n:
+            return det_of, (score >= self.new_track_score) if nd else None, xyxy, score
+        pred = k_predict(kf.x, kf.P, kf.F, kf._q_pattern, kf.size_scaled)
         if nd:
-            free = score >= self.new_track_score
-            free[det_of[det_of >= 0]] = False
-            new = _nz(free)
-            if len(new):
-                self._start(new, xyxy[new], score[new], frame, timestamp, events)
-                det_of = np.concatenate([det_of, new])
-        self.last_events = events
-        return self._report(det_of)
+            first = self.high_score if self._two_pass else self.score_threshold
+            iou, c = k_costs(pred, xyxy, score, first, self.cost == "giou")
+            r, k = assign_pairs(c, self.max_cost)
+            det_of[r] = k
+            if self._two_pass:
+                c, admissible = k_second(iou, det_of, ints, score, self.score_threshold, self.high_score)
+                if admissible:
+                    r, k = assign_pairs(c, 1.0 - self.second_pass_iou)
+                    det_of[r] = k
+        else:
+            iou = np.zeros((n, 0))
+        fw, fh = self.frame_size if self.frame_size is not None else (0, 0)
+        old, ended, dead, free = k_correct(
+            kf.x, kf.P, kf._r_var_unit, kf.size_scaled, ints, self._flt, det_of, xyxy, score, iou,
+            _NEXT_STATE, self.min_hits, self.lock_window, self.max_misses, fw, fh,
+            self.new_track_score,
+        )
+        det_of = self._finish(pred, det_of, old, ints[:, _ST], ended, dead, timestamp, events)
+        return det_of, free if nd else None, xyxy, score
+
+    def _finish(self, pred, det_of, old, st, ended, dead, timestamp, events) -> np.ndarray:
+        """Emit the events of the state changes and drop the deleted tracks."""
+        ints = self._int
+        changed = _nz((st != old) | ended)
+        if len(changed):
+            frame = self.frame
+            ts = float(frame) if timestamp is None else float(timestamp)
+            rows = zip(
+                ints[changed, _ID].tolist(),
+                old[changed].tolist(),
+                st[changed].tolist(),
+                ended[changed].tolist(),
+                pred[changed].round(2).tolist(),
+                strict=True,
+            )
+            for tid, was, now, gone, box in rows:
+                if now != was:
+                    events.append(Event(_EVENT[was, now], frame, ts, tid, {"box": box}))
+                if gone:
+                    events.append(Event("track_ended", frame, ts, tid, {"box": box}))
+        if dead.any():
+            keep = _nz(~dead)
+            self.kf.keep(keep)
+            self._int = ints[keep]
+            self._flt = self._flt[keep]
+            det_of = det_of[keep]
+        return det_of
+
+    def _correct(self, pred, det_of, xyxy, score, fit):
+        """numpy path of steps 3-4: Kalman update, bookkeeping, lifecycle table."""
+        kf = self.kf
+        ints = self._int
+        flts = self._flt
+        # 3. Correct the matched tracks.
+        matched = det_of >= 0
+        mi = _nz(matched)
+        if len(mi):
+            dm = det_of[mi]
+            mb = xyxy[dm]
+            kf.update(mi, xyxy_to_z(mb, self.size))
+            f = flts[mi]
+            f[:, _SCORE] = score[dm]
+            f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
+            f[:, 2:] = mb
+            flts[mi] = f
+        unmatched = ~matched
+        flts[unmatched, _SCORE] *= _COAST_DECAY
+        ints[:, _HITS] += matched
+        miss = ints[:, _MISS]
+        miss += 1
+        miss *= unmatched
+        ints[:, _AGE] += 1
+
+        # 4. Lifecycle transitions: one table lookup on (state, matched, hits >= min_hits).
+        old = ints[:, _ST].copy()
+        hits = ints[:, _HITS]
+        st = _NEXT_STATE[old * 4 + matched * 2 + (hits >= self.min_hits)]
+        ended = (st == _RECOVERY) & (miss > self.max_misses)
+        if self.frame_size is not None and st.max() == _RECOVERY:
+            w, h = self.frame_size
+            c = kf.x[:, :2]
+            ended |= (st == _RECOVERY) & ((c < 0).any(1) | (c[:, 0] > w) | (c[:, 1] > h))
+        dead = ended | (
+            (st == _LOCKING) & (hits + (self.lock_window - 1) - ints[:, _AGE] < self.min_hits)
+        )
+        ints[:, _ST] = st
+        return old, st, ended, dead
 
     def _start(self, new, boxes, scores, frame, timestamp, events) -> None:
         k = len(new)
@@ -529,7 +846,8 @@ class MultiTracker:
                 events.append(Event("track_started", frame, ts, tid, {"box": box}))
 
     # ---------------------------------------------------------------- output
-    def _report(self, det_of: np.ndarray) -> list[Track]:
+    def _report_rows(self, det_of: np.ndarray):
+        """numpy path of :meth:`_report`: rows to report, float32 boxes and velocities."""
         ints = self._int
         st = ints[:, _ST]
         show = st == _TRACKING
@@ -548,7 +866,7 @@ class MultiTracker:
             show |= st == _LOCKING
         rows = _nz(show)
         if not len(rows):
-            return []
+            return None, None, None, None
         x = self.kf.x[rows]
         boxes = z_to_xyxy(x[:, :4], self.size).astype(np.float32)
         d = det_of[rows]
@@ -556,6 +874,23 @@ class MultiTracker:
             use = d >= 0
             boxes[use] = self._flt[rows[use], 2:]
         vel = x[:, 4:6].astype(np.float32) if self._velocity else np.zeros((len(rows), 2), np.float32)
+        return rows, boxes, vel, d
+
+    def _report(self, det_of: np.ndarray) -> list[Track]:
+        ints = self._int
+        if self._kernels is not None:
+            fw, fh = self.frame_size if self.frame_size is not None else (0, 0)
+            rows, boxes, vel = self._kernels[4](
+                self.kf.x, ints, self._flt, det_of, self.report_coasting, self.coast_iou,
+                self.report_tentative, fw, fh, self.output_box == "detection",
+            )
+            if not len(rows):
+                return []
+            d = det_of[rows]
+        else:
+            rows, boxes, vel, d = self._report_rows(det_of)
+            if rows is None:
+                return []
         states = _STATES
         return [
             Track(i[0], states[i[1]], b, v, sc, i[4], i[2], i[3], k)

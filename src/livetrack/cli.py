@@ -221,6 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("track-detections", help="multi-object tracking of a MOTChallenge detection file")
     _lazy(p, "livetrack.apps.run", prefix="track_detections_")
 
+    p = sub.add_parser("track", help="follow one target: a given box or the first confirmed moving object")
+    _lazy(p, "livetrack.apps.track")
+
     p = sub.add_parser("eval", help="benchmark protocols")
     esub = p.add_subparsers(dest="protocol", required=True, metavar="PROTOCOL")
     e = esub.add_parser("cdnet", help="CDnet 2014 pixel-level evaluation of a background model")
@@ -233,6 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.set_defaults(func=cmd_eval_cdnet)
     e = esub.add_parser("mot", help="MOTChallenge evaluation (HOTA, MOTA, IDF1, ...) through TrackEval")
     _lazy(e, "livetrack.apps.eval_mot")
+    e = esub.add_parser("sot", help="one-pass single-object evaluation (OTB / VOT layouts)")
+    _lazy(e, "livetrack.apps.eval_sot")
 
     p = sub.add_parser("bench", help="speed benchmarks")
     bsub = p.add_subparsers(dest="suite", required=True, metavar="SUITE")
@@ -246,6 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_bench_motion)
     b = bsub.add_parser("mot", help="multi-object tracker updates per second beside motpy (and norfair)")
     _lazy(b, "livetrack.apps.bench_mot")
+    b = bsub.add_parser("sot", help="every single-object tracker on the SOT sequences beside OpenCV CSRT")
+    _lazy(b, "livetrack.apps.bench_sot")
     return parser
 
 

@@ -15,11 +15,13 @@ dropped).  The tracker is deterministic, so one pass per setting suffices.
 
 Speed (``--runs`` rounds, best of each, one core, CPU time of the process so
 that other load on the machine matters less): updates per second of
-``MultiTracker.update`` on the six MOT15 detection files and on a synthetic
+``MultiTracker.update`` (default tracker, numpy backend and, when numba is
+installed, numba backend) on the six MOT15 detection files and on a synthetic
 workload of 20 objects (10 % missed detections), and motpy's
 ``MultiObjectTracker.step`` (+ ``active_tracks``) on exactly the same
 detections, round-robin with ours.  ``pip install motpy`` (the ``bench``
-extra) for the peer; without it the motpy columns are left empty.
+extra) for the peer; without it the motpy columns are left empty.  The numba
+kernels are compiled (or loaded from numba's cache) before timing starts.
 """
 
 from __future__ import annotations
@@ -144,8 +146,8 @@ def synthetic_workload(n: int = 20, frames: int = 500, seed: int = 0) -> list[De
     return out
 
 
-def _ours(frames: list[Detections], size: tuple[int, int]) -> float:
-    tracker = TRACKERS.build(DEFAULT_TRACKER, frame_size=size)
+def _ours(frames: list[Detections], size: tuple[int, int], backend: str) -> float:
+    tracker = TRACKERS.build(DEFAULT_TRACKER, frame_size=size, backend=backend)
     t = time.process_time()
     for d in frames:
         tracker.update(d)
@@ -171,9 +173,13 @@ def speed_table(mot: Path, runs: int) -> None:
             w, h, _ = MOT15_SEQINFO[seq]
             workloads.append((seq, _frames(mot, seq), (w, h)))
     have_motpy = importlib.util.find_spec("motpy") is not None
+    backends = ["numpy"] + (["numba"] if importlib.util.find_spec("numba") else [])
+    if "numba" in backends:
+        _ours(workloads[0][1][:5], workloads[0][2], "numba")  # compile / load the kernels
     print()
     print(f"Speed: updates/s, best of {runs} rounds, one core (CPU time); motpy on the same detections")
-    print(f"{'workload':24s} {'frames':>6s} {'dets/frame':>10s} {'livetrack':>10s} {'motpy':>8s} {'ratio':>6s}")
+    cols = "".join(f"{b:>9s} {'x motpy':>8s}" for b in backends)
+    print(f"{'workload':24s} {'frames':>6s} {'dets/frame':>10s} {'motpy':>8s} {cols}")
     for label, frames, size in workloads:
         peer_frames = None
         if have_motpy:
@@ -183,15 +189,19 @@ def speed_table(mot: Path, runs: int) -> None:
                 [Detection(box=b, score=s) for b, s in zip(d.xyxy.astype(float), d.score.astype(float), strict=True)]
                 for d in frames
             ]
-        ours = peer = 0.0
+        ours = dict.fromkeys(backends, 0.0)
+        peer = 0.0
         for _ in range(runs):
-            ours = max(ours, _ours(frames, size))
+            for b in backends:
+                ours[b] = max(ours[b], _ours(frames, size, b))
             if peer_frames is not None:
                 peer = max(peer, _motpy(peer_frames))
         dpf = sum(len(d) for d in frames) / len(frames)
         peer_s = f"{peer:8.0f}" if peer else f"{'-':>8s}"
-        ratio = f"{ours / peer:6.1f}" if peer else f"{'-':>6s}"
-        print(f"{label:24s} {len(frames):6d} {dpf:10.1f} {ours:10.0f} {peer_s} {ratio}")
+        cells = "".join(
+            f"{ours[b]:9.0f} " + (f"{ours[b] / peer:8.1f}" if peer else f"{'-':>8s}") for b in backends
+        )
+        print(f"{label:24s} {len(frames):6d} {dpf:10.1f} {peer_s} {cells}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,8 +43,12 @@ The noise of each coordinate is scaled by the object's size when
 ``size_scaled=True`` (Wojke et al. 2017, "DeepSORT"; Aharon et al. 2022,
 "BoT-SORT"): a tall pedestrian near the camera moves and jitters more pixels
 per frame than a far one, so ``Q`` and ``R`` use standard deviations in
-*box sizes* (``cx`` and ``w`` relative to the width, ``cy`` and ``h`` to the
-height).
+*box sizes*, multiples of ``sqrt(w h)`` (of the predicted box, every frame).
+
+Because ``F``, ``Q`` and ``R`` never couple two coordinates and a new track
+starts with a diagonal ``P``, the four coordinates stay uncorrelated: ``S`` is
+diagonal and the gain needs no matrix inverse (:meth:`BatchKalman.update`;
+the tests check it against the textbook formulas track by track).
 
 Motion models (Bar-Shalom, Li & Kirubarajan 2001, chapter 6)
 ------------------------------------------------------------

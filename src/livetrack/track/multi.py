@@ -17,9 +17,11 @@ track lifecycle of the seed thesis (section 3.2)::
 * **RECOVERY**: confirmed but unmatched.  The track coasts on its Kalman
   prediction (its covariance grows, so a Mahalanobis gate widens by itself;
   ``recovery_buffer`` widens an IoU gate too) and re-acquires the *same* id if
-  a detection matches within ``max_misses`` frames.  Its predicted box is
-  reported for the first ``report_coasting`` frames only, while it is still
-  trustworthy.
+  a detection matches within ``max_misses`` frames (or ends at once when its
+  centre leaves the frame).  Its predicted box is reported for the first
+  ``report_coasting`` frames only, and only if the track has been predictable
+  (running IoU of prediction and match >= ``coast_iou``) and the box lies
+  inside the frame.
 * **DELETED**: ended; never reported again.
 
 Per frame (:meth:`MultiTracker.update`): predict every track with one batched
@@ -29,9 +31,12 @@ gated optimal assignment on ``1 - IoU`` (or GIoU, centre distance,
 Mahalanobis; optional chi-square gating); offer the low-score ones to the
 tracks still unmatched that were tracked in the previous frame (ByteTrack,
 Zhang et al., ECCV 2022); correct the matched tracks; start LOCKING tracks on
-the unmatched high-score detections; advance the lifecycle.  Everything is
-array arithmetic over all tracks; the only Python loop builds the returned
-:class:`~livetrack.types.Track` objects.
+the unmatched confident detections; advance the lifecycle.  Everything is
+array arithmetic over all tracks (``backend="numpy"``) or the same arithmetic
+in five compiled kernels (``backend="numba"``, several times faster because a
+video frame has few tracks and numpy's per-call overhead dominates); the only
+Python loops build the returned :class:`~livetrack.types.Track` objects and
+the events.
 
 References
 ----------
@@ -41,6 +46,7 @@ Y. Zhang et al., "ByteTrack: Multi-Object Tracking by Associating Every
 Detection Box", ECCV 2022.
 N. Wojke, A. Bewley, D. Paulus, "Simple Online and Realtime Tracking with a
 Deep Association Metric", ICIP 2017 (size-scaled noise, Mahalanobis gating).
+H. Rezatofighi et al., "Generalized Intersection over Union", CVPR 2019.
 """
 
 from __future__ import annotations

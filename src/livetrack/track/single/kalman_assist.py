@@ -1,0 +1,525 @@
+"""Kalman-assisted single-object tracking: predict the target through occlusion.
+
+One job: wrap any :class:`~livetrack.track.single.base.SingleTracker` so that a
+small Kalman filter on the target box (centre and size) carries the target
+through the frames where the wrapped ("inner") tracker loses it, and puts the
+inner tracker back on the target when it reappears.  This is the prediction
+part of the seed thesis' lock / track / recover machine (section 3.2) and the
+classical remedy for short full occlusions (Kalman, 1960; used with
+correlation and mean-shift trackers by e.g. Comaniciu, Ramesh & Meer,
+"Kernel-based object tracking", IEEE TPAMI 25(5), 2003, section 5).
+
+Per frame
+---------
+1. **predict** the box one frame ahead with the motion model (``"cv"``
+   constant velocity or ``"ca"`` constant acceleration, the matrices of
+   :mod:`livetrack.track.kalman`);
+2. run the inner tracker and **judge** its answer: it is a *measurement* when
+   the inner tracker says ``ok``, its score is at least
+   ``max(min_score, relative_score * running mean of the accepted scores)``
+   and -- only while coasting, i.e. when re-acquiring -- its centre lies within
+   the filter's chi-square gate around the prediction, its size is close to the
+   predicted size and the candidate looks like the stored key appearance
+   (``verify``);
+3. a measurement **corrects** the filter and is reported as is; otherwise the
+   wrapper **coasts**: it reports the prediction (sizes held constant) and
+   **moves the inner tracker to the prediction**, so that its next local search
+   is centred where the target should be.
+
+Moving an arbitrary tracker
+---------------------------
+The :class:`SingleTracker` interface has no "move your search window" call.  A
+tracker that defines the optional hook ``relocate(box)`` is moved with it.
+Any other tracker is re-initialised on the current frame into which the stored
+*key patch* (the target and its surroundings at the last confident frame) has
+been pasted at the predicted position: it restarts at the prediction with the
+target's clean pre-occlusion appearance instead of learning the occluder.
+
+References
+----------
+R. E. Kalman, "A new approach to linear filtering and prediction problems",
+Trans. ASME J. Basic Engineering 82(1), 1960.
+Y. Bar-Shalom, X. R. Li, T. Kirubarajan, "Estimation with Applications to
+Tracking and Navigation", Wiley 2001 (chapter 6: the CV and CA models).
+D. Comaniciu, V. Ramesh, P. Meer, "Kernel-based object tracking",
+IEEE TPAMI 25(5), 2003 (section 5: Kalman prediction for the mean-shift tracker).
+
+Examples
+--------
+>>> import numpy as np
+>>> from livetrack.track.single.base import SingleTracker, TrackResult
+>>> class Blind(SingleTracker):          # a tracker that never sees anything
+...     def _init(self, image, box): self.box = box
+...     def _update(self, image): return TrackResult(self.box, 0.0, False)
+>>> kt = KalmanAssisted(Blind(), model="cv")
+>>> kt.init(np.zeros((100, 200), np.uint8), [10, 40, 30, 60])
+>>> r = kt.update(np.zeros((100, 200), np.uint8))
+>>> r.ok, kt.coasting, [round(float(v)) for v in r.box]
+(True, 1, [10, 40, 30, 60])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import cv2
+import numpy as np
+
+from livetrack.errors import ConfigError, ModelError
+from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z
+from livetrack.track.single.base import SingleTracker, TrackResult
+
+__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "KalmanAssisted", "build_single_tracker",
+           "patch_similarity"]
+
+#: supported motion models (a subset of :data:`livetrack.track.kalman.MOTION_MODELS`)
+ASSIST_MODELS = ("cv", "ca")
+
+#: default ``process_noise`` per model (centre, size), in box sizes per frame**order
+DEFAULT_PROCESS_NOISE: dict[str, tuple[float, float]] = {"cv": (0.01, 0.005), "ca": (0.0005, 0.0002)}
+
+_KEY_CONTEXT = 1.0  # key patch = box grown by this many box sizes on each side
+_VERIFY_SIZE = 24  # patches are compared at about this many pixels on their longer side
+
+
+def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | None,
+                         who: str) -> SingleTracker:
+    """A :class:`SingleTracker` from an instance or a registry name.
+
+    Parameters
+    ----------
+    tracker : SingleTracker or str
+        An instance (returned as is) or a name of
+        :data:`livetrack.track.single.registry.SINGLE_TRACKERS`.
+    params : dict or None
+        Constructor keyword arguments when ``tracker`` is a name.
+    who : str
+        Caller name for error messages.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, bad parameters, or parameters given with an instance.
+    ModelError
+        When the name is registered but its module is not installed yet.
+    """
+    if isinstance(tracker, SingleTracker):
+        if params:
+            raise ConfigError(
+                f"{who}: tracker_params apply only when the tracker is given by name; "
+                "set them on the tracker instance instead"
+            )
+        return tracker
+    if not isinstance(tracker, str):
+        raise ConfigError(
+            f"{who}: tracker must be a SingleTracker or a registry name, got {type(tracker).__name__}"
+        )
+    from livetrack.track.single.registry import SINGLE_TRACKERS
+
+    entry = SINGLE_TRACKERS.entry(tracker)  # ConfigError listing the names when unknown
+    try:
+        built = SINGLE_TRACKERS.build(tracker, **(params or {}))
+    except (ImportError, AttributeError) as exc:
+        raise ModelError(
+            f"{who}: single-object tracker {tracker!r} ({entry.target}) is not available: {exc}; "
+            "choose another name or pass a SingleTracker instance"
+        ) from exc
+    if not isinstance(built, SingleTracker):
+        raise ModelError(f"{who}: {entry.target} did not build a SingleTracker")
+    return built
+
+
+def _gray(image: np.ndarray) -> np.ndarray:
+    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+
+
+def _crop(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
+    """Integer crop of ``box`` clipped to the image, or None when under 2x2 pixels."""
+    h, w = image.shape[:2]
+    x1, y1 = max(0, int(np.floor(box[0]))), max(0, int(np.floor(box[1])))
+    x2, y2 = min(w, int(np.ceil(box[2]))), min(h, int(np.ceil(box[3])))
+    if x2 - x1 < 2 or y2 - y1 < 2:
+        return None
+    return image[y1:y2, x1:x2]
+
+
+def patch_similarity(a: np.ndarray, b: np.ndarray) -> float:
+    """Zero-mean normalised cross-correlation of two gray patches, clipped to ``[0, 1]``.
+
+    ``b`` is resampled to ``a``'s size.  Flat patches (zero variance) give 0.
+    """
+    if a.shape != b.shape:
+        b = cv2.resize(b, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_AREA)
+    a = a.astype(np.float32) - float(a.mean())
+    b = b.astype(np.float32) - float(b.mean())
+    den = float(np.sqrt(float((a * a).sum()) * float((b * b).sum())))
+    if den < 1e-6:
+        return 0.0
+    return float(np.clip(float((a * b).sum()) / den, 0.0, 1.0))
+
+
+class KalmanAssisted(SingleTracker):
+    """Wrap a single-object tracker with a Kalman filter that predicts through occlusions.
+
+    Parameters
+    ----------
+    tracker : SingleTracker or str
+        The inner tracker, or its name in
+        :data:`livetrack.track.single.registry.SINGLE_TRACKERS` (built with ``tracker_params``).
+    model : str
+        Motion model of the box centre and size: ``"cv"`` (constant velocity, discrete
+        white-noise acceleration) or ``"ca"`` (constant acceleration, discrete white-noise
+        jerk); Bar-Shalom et al. 2001, section 6.3.
+    min_score : float
+        Absolute floor of the inner tracker's score for a measurement to be accepted.
+    relative_score : float
+        A measurement also needs a score of at least this fraction of the running mean of
+        the accepted scores, which makes the test independent of each tracker's score scale
+        (0 disables).
+    score_memory : float
+        Weight of the newest accepted score in that running mean, in ``(0, 1]``.
+    gate : float or None
+        While coasting, a measurement is accepted only if the squared Mahalanobis distance of
+        its centre from the prediction is at most this (chi-square with 2 degrees of freedom:
+        13.8 keeps 99.9 % of true re-detections).  ``None`` disables the gate.
+    verify : callable or None
+        ``verify(image, box) -> float`` appearance similarity in ``[0, 1]`` that a
+        re-acquired measurement (after coasting) must reach ``verify_threshold`` with;
+        ``None`` uses the normalised cross-correlation with the key patch, the target at
+        the last confident frame.
+    verify_threshold : float
+        Similarity a re-acquisition needs (0 accepts any).
+    size_tolerance : float
+        A re-acquired measurement's width and height must lie within this factor of the
+        predicted (held) size; a box clipped by the image border or shrunk onto a fragment
+        is not the reappearing target.
+    max_coast : int
+        Report ``ok=True`` for at most this many consecutive predicted frames; afterwards
+        (and whenever the prediction has left the image) ``ok`` is False.
+    hold_size : bool
+        While coasting, freeze the box size (zero its rates): occlusions shrink the
+        measured boxes just before the target disappears, and a size trend extrapolated
+        over many frames is rarely right.
+    process_noise : float, (float, float) or None
+        Standard deviation of the driving noise of the centre and of the size, in box sizes
+        per frame squared (``"cv"``: white acceleration) or cubed (``"ca"``: white jerk); see
+        :class:`~livetrack.track.kalman.BatchKalman`.  ``None``: :data:`DEFAULT_PROCESS_NOISE`
+        of the model, low values that let a prediction run straight through a long
+        occlusion (a CA filter with a noisy acceleration estimate diverges quadratically).
+    measurement_noise : float or (float, float)
+        Standard deviation of the inner tracker's error on the centre and the size, in box
+        sizes.
+    output : str
+        ``"measurement"`` reports the inner tracker's box when it is accepted (most accurate
+        for a good tracker); ``"filtered"`` reports the corrected Kalman estimate.
+    tracker_params : dict or None
+        Keyword arguments for the inner tracker when ``tracker`` is a name.
+
+    Attributes
+    ----------
+    inner : SingleTracker
+        The wrapped tracker.
+    kf : BatchKalman
+        The filter (one row).
+    coasting : int
+        Consecutive frames without an accepted measurement (0 while tracking).
+    last_inner : TrackResult or None
+        The inner tracker's own answer in the last frame.
+    last_reason : str
+        Why the last measurement was accepted or rejected (e.g. ``"score 0.21 < 0.35"``).
+    threshold : float
+        The score the next measurement needs.
+    last_similarity : float or None
+        The ``verify`` value of the last re-acquisition attempt.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown model or tracker name, or an out-of-range parameter.
+    ModelError
+        When ``tracker`` names a registered tracker whose module is missing.
+    """
+
+    name = "kalman"
+
+    def __init__(
+        self,
+        tracker: SingleTracker | str = "dcf",
+        model: str = "cv",
+        min_score: float = 0.1,
+        relative_score: float = 0.5,
+        score_memory: float = 0.1,
+        gate: float | None = 13.8,
+        verify: Callable[[np.ndarray, np.ndarray], float] | None = None,
+        verify_threshold: float = 0.5,
+        size_tolerance: float = 1.5,
+        max_coast: int = 25,
+        hold_size: bool = True,
+        process_noise: float | tuple[float, float] | None = None,
+        measurement_noise: float | tuple[float, float] = (0.1, 0.2),
+        output: str = "measurement",
+        tracker_params: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__()
+        if model not in ASSIST_MODELS:
+            known = ", ".join(ASSIST_MODELS)
+            hint = " (a multi-object model)" if model in MOTION_MODELS else ""
+            raise ConfigError(f"KalmanAssisted: model={model!r}{hint} is not one of: {known}")
+        checks = [
+            (0.0 <= min_score <= 1.0, f"min_score={min_score} must lie in [0, 1]"),
+            (0.0 <= relative_score <= 1.0, f"relative_score={relative_score} must lie in [0, 1]"),
+            (0.0 < score_memory <= 1.0, f"score_memory={score_memory} must lie in (0, 1]"),
+            (gate is None or gate > 0, f"gate={gate} must be positive or None"),
+            (0.0 <= verify_threshold <= 1.0,
+             f"verify_threshold={verify_threshold} must lie in [0, 1]"),
+            (size_tolerance >= 1.0, f"size_tolerance={size_tolerance} must be >= 1"),
+            (isinstance(max_coast, int) and max_coast >= 0,
+             f"max_coast={max_coast!r} must be an int >= 0"),
+            (output in ("measurement", "filtered"),
+             f"output={output!r} must be 'measurement' or 'filtered'"),
+            (verify is None or callable(verify), "verify must be a callable or None"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigError(f"KalmanAssisted: {message}")
+        self.inner = build_single_tracker(tracker, tracker_params, "KalmanAssisted")
+        self.model = model
+        self.min_score = float(min_score)
+        self.relative_score = float(relative_score)
+        self.score_memory = float(score_memory)
+        self.gate = None if gate is None else float(gate)
+        self.verify = verify
+        self.verify_threshold = float(verify_threshold)
+        self.size_tolerance = float(size_tolerance)
+        self.max_coast = int(max_coast)
+        self.hold_size = bool(hold_size)
+        self.output = output
+        if process_noise is None:
+            process_noise = DEFAULT_PROCESS_NOISE[model]
+        self._kf_args = dict(model=model, process_noise=process_noise,
+                             measurement_noise=measurement_noise, size_scaled=True, size="wh")
+        self.kf = BatchKalman(**self._kf_args)
+        self.coasting = 0
+        self.last_inner: TrackResult | None = None
+        self.last_reason = ""
+        self.last_similarity: float | None = None
+        self._mean_score: float | None = None
+        self._key: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # patch, box, gray
+        self._shape: tuple[int, ...] = ()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def threshold(self) -> float:
+        """Score the next measurement needs: ``max(min_score, relative_score * mean)``."""
+        if self._mean_score is None:
+            return self.min_score
+        return max(self.min_score, self.relative_score * self._mean_score)
+
+    @property
+    def predicted_box(self) -> np.ndarray:
+        """The filter's current box estimate ``(4,)`` float32 ``xyxy``."""
+        return self.kf.boxes()[0].astype(np.float32)
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Estimated centre velocity ``(2,)`` in pixels per frame."""
+        return self.kf.x[0, 4:6].astype(np.float32)
+
+    # -------------------------------------------------------------- interface
+    def _init(self, image: np.ndarray, box: np.ndarray) -> None:
+        self.inner.init(image, box)
+        self.kf = BatchKalman(**self._kf_args)
+        self.kf.initiate(xyxy_to_z(box[None]))
+        self.coasting = 0
+        self.last_inner = None
+        self.last_reason = "initialised"
+        self.last_similarity = None
+        self._mean_score = None
+        self._shape = image.shape
+        self._store_key(image, box)
+
+    def _update(self, image: np.ndarray) -> TrackResult:
+        if image.shape != self._shape:
+            raise ModelError(
+                f"KalmanAssisted: frame shape {image.shape} differs from the initial "
+                f"{self._shape}; call init() again for a new source"
+            )
+        self.kf.predict()
+        pred = self.predicted_box
+        r = self.inner.update(image)
+        self.last_inner = r
+        accepted, reason = self._judge(image, r, pred)
+        self.last_reason = reason
+        if accepted:
+            box = np.asarray(r.box, np.float32).reshape(4)
+            self.kf.update(np.array([0]), xyxy_to_z(box[None]))
+            score = float(r.score)
+            confident = self._mean_score is None or score >= self._mean_score
+            m = self.score_memory
+            self._mean_score = score if self._mean_score is None else (
+                (1.0 - m) * self._mean_score + m * score)
+            self.coasting = 0
+            if confident:
+                self._store_key(image, box)
+            if self.output == "filtered":
+                box = self.predicted_box
+            return TrackResult(box, score, True)
+        self.coasting += 1
+        if self.coasting == 1 and self.hold_size:
+            self._freeze_size()
+            pred = self.predicted_box
+        inside = self._visible(pred)
+        if inside:
+            self._relocate(image, pred)
+        base = self._mean_score if self._mean_score is not None else float(r.score)
+        score = float(np.clip(base * 0.9**self.coasting, 0.0, 1.0))
+        return TrackResult(pred, score, bool(inside and self.coasting <= self.max_coast))
+
+    # --------------------------------------------------------------- helpers
+    def relock(self, image: np.ndarray, box: np.ndarray, keep_motion: bool = True) -> None:
+        """Restart the inner tracker on ``box`` of ``image`` (a re-detection found elsewhere).
+
+        Parameters
+        ----------
+        image : np.ndarray
+            The current frame (the one last passed to :meth:`update`).
+        box : np.ndarray
+            The target's ``xyxy`` box in it.
+        keep_motion : bool
+            Correct the filter with ``box`` and keep its velocity (the target reappeared
+            where it was expected); False restarts the filter at rest (it came back
+            elsewhere, e.g. re-entering the view from another side).
+        """
+        from livetrack.motion.base import as_uint8_image
+        from livetrack.track.single.base import check_box
+
+        image = as_uint8_image(image, "KalmanAssisted.relock")
+        b = check_box(box, image.shape, "KalmanAssisted.relock")
+        if len(self.kf) == 0 or self._key is None:
+            self._init(image, b)
+            self._initialised = True
+            return
+        # Restart the inner tracker from the clean key appearance placed on the new box (the
+        # current view may still be partly occluded or slightly misaligned).
+        self._relocate(image, b, force_init=True)
+        if keep_motion:
+            self.kf.update(np.array([0]), xyxy_to_z(b[None]))
+        else:
+            self.kf = BatchKalman(**self._kf_args)
+            self.kf.initiate(xyxy_to_z(b[None]))
+        self.coasting = 0
+        self.last_reason = "re-locked"
+
+    def mark_lost(self) -> None:
+        """Declare the target lost from outside (e.g. an appearance check of the caller).
+
+        The wrapper coasts from now on: the next measurements must pass the gate and the
+        verification to be accepted, and the inner tracker is moved to the prediction.
+        """
+        if self.coasting == 0:
+            self.coasting = 1
+            if self.hold_size:
+                self._freeze_size()
+        self.last_reason = "declared lost"
+
+    def _judge(self, image: np.ndarray, r: TrackResult, pred: np.ndarray) -> tuple[bool, str]:
+        if not r.ok:
+            return False, "the inner tracker reports no target"
+        box = np.asarray(r.box, np.float64).reshape(-1)
+        if box.size != 4 or not np.all(np.isfinite(box)) or box[2] <= box[0] or box[3] <= box[1]:
+            return False, "the inner tracker returned an invalid box"
+        thr = self.threshold
+        if float(r.score) < thr:
+            return False, f"score {float(r.score):.2f} < {thr:.2f}"
+        if self.coasting == 0:
+            return True, f"score {float(r.score):.2f}"
+        if self.gate is not None:
+            z = xyxy_to_z(box[None])[0]
+            s = self.kf.innovation_var()[0]
+            d2 = float(((z[:2] - self.kf.x[0, :2]) ** 2 / s[:2]).sum())
+            if d2 > self.gate:
+                return False, f"gated: squared distance {d2:.1f} > {self.gate:.1f} from the prediction"
+        pw, ph = float(pred[2] - pred[0]), float(pred[3] - pred[1])
+        bw, bh = float(box[2] - box[0]), float(box[3] - box[1])
+        tol = self.size_tolerance
+        if not (pw / tol <= bw <= pw * tol and ph / tol <= bh <= ph * tol):
+            return False, f"size {bw:.0f}x{bh:.0f} is not within {tol:g}x of the predicted " \
+                          f"{pw:.0f}x{ph:.0f}"
+        sim = self._similarity(image, box.astype(np.float32))
+        self.last_similarity = sim
+        if sim < self.verify_threshold:
+            return False, f"appearance {sim:.2f} < {self.verify_threshold:.2f}"
+        return True, f"re-acquired: appearance {sim:.2f}"
+
+    def _similarity(self, image: np.ndarray, box: np.ndarray) -> float:
+        if self.verify is not None:
+            return float(self.verify(image, box))
+        if self._key is None:
+            return 1.0
+        patch = _crop(_gray(image), box)
+        if patch is None:
+            return 0.0
+        return patch_similarity(self._key[2], patch)
+
+    def _store_key(self, image: np.ndarray, box: np.ndarray) -> None:
+        """Keep the target with its surroundings for relocation, and its gray core for verify."""
+        w, h = float(box[2] - box[0]), float(box[3] - box[1])
+        grown = np.array([box[0] - _KEY_CONTEXT * w, box[1] - _KEY_CONTEXT * h,
+                          box[2] + _KEY_CONTEXT * w, box[3] + _KEY_CONTEXT * h])
+        H, W = image.shape[:2]
+        x1, y1 = max(0, int(np.floor(grown[0]))), max(0, int(np.floor(grown[1])))
+        x2, y2 = min(W, int(np.ceil(grown[2]))), min(H, int(np.ceil(grown[3])))
+        core = _crop(_gray(image), box)
+        if x2 - x1 < 2 or y2 - y1 < 2 or core is None:
+            return
+        s = _VERIFY_SIZE / max(core.shape)
+        if s < 1.0:
+            size = (max(2, round(core.shape[1] * s)), max(2, round(core.shape[0] * s)))
+            core = cv2.resize(core, size, interpolation=cv2.INTER_AREA)
+        origin = np.array([x1, y1], np.float64)
+        self._key = (image[y1:y2, x1:x2].copy(), np.concatenate([np.asarray(box[:2]) - origin,
+                                                                 np.asarray(box[2:]) - origin]),
+                     core.copy())
+
+    def _freeze_size(self) -> None:
+        """Zero the rates of the width and height (every derivative order)."""
+        for order in range(1, self.kf.k):
+            self.kf.x[0, 4 * order + 2:4 * order + 4] = 0.0
+
+    def _visible(self, box: np.ndarray) -> bool:
+        h, w = self._shape[:2]
+        return bool(box[2] - box[0] >= 1 and box[3] - box[1] >= 1 and box[2] > 0 and box[3] > 0
+                    and box[0] < w and box[1] < h)
+
+    def _relocate(self, image: np.ndarray, pred: np.ndarray, force_init: bool = False) -> None:
+        """Move the inner tracker's search to ``pred`` (see the module docstring).
+
+        ``force_init`` skips the ``relocate`` hook: the inner tracker is re-initialised with
+        the key appearance at ``pred``.
+        """
+        hook = getattr(self.inner, "relocate", None)
+        if callable(hook) and not force_init:
+            hook(pred)
+            return
+        if self._key is None:
+            return
+        patch, kbox, _ = self._key
+        kw, kh = kbox[2] - kbox[0], kbox[3] - kbox[1]
+        cx, cy = 0.5 * (pred[0] + pred[2]), 0.5 * (pred[1] + pred[3])
+        # integer shift that puts the key box centre on the predicted centre
+        ox = int(round(cx - 0.5 * (kbox[0] + kbox[2])))
+        oy = int(round(cy - 0.5 * (kbox[1] + kbox[3])))
+        H, W = image.shape[:2]
+        ph, pw = patch.shape[:2]
+        x1, y1, x2, y2 = max(0, ox), max(0, oy), min(W, ox + pw), min(H, oy + ph)
+        new_box = np.array([ox + kbox[0], oy + kbox[1], ox + kbox[0] + kw, oy + kbox[1] + kh],
+                           np.float32)
+        clipped = np.array([max(new_box[0], 0), max(new_box[1], 0), min(new_box[2], W),
+                            min(new_box[3], H)], np.float32)
+        if x2 - x1 < 2 or y2 - y1 < 2 or clipped[2] - clipped[0] < 1 or clipped[3] - clipped[1] < 1:
+            return
+        canvas = image.copy()
+        canvas[y1:y2, x1:x2] = patch[y1 - oy:y2 - oy, x1 - ox:x2 - ox]
+        self.inner.init(canvas, clipped)
+

@@ -1,0 +1,686 @@
+"""The lock / track / recover machine for one chosen target (seed thesis, section 3.2).
+
+One job: follow *one* target through a live video, acquiring it automatically,
+tracking it cheaply, and getting it back after it was lost::
+
+              confirmed after n frames                lost for k frames
+   LOCKING ---------------------------------> TRACKING -----------------> RECOVERY
+      ^      (or init(image, box))               ^                            |
+      |                                          +---- re-locked: appearance -+
+      +----------------------- timeout: not re-found --------------------------+
+
+* **LOCKING** -- automatic target acquisition.  The moving objects of a
+  background-subtraction detector (:class:`livetrack.detect.motion.MotionDetector`)
+  are candidates; a candidate is confirmed when it persists over ``lock_frames``
+  consecutive frames with box overlap (IoU) continuity, clear of the image border
+  (the data-association view of track initiation, Bar-Shalom et al. 2001).
+  :meth:`TargetTracker.init` locks on a given box instead.
+* **TRACKING** -- the wrapped single-object tracker's cheap local search, inside a
+  :class:`~livetrack.track.single.kalman_assist.KalmanAssisted` wrapper whose
+  Kalman filter predicts the box and rides out short drop-outs.  The stored
+  appearance (a template and a colour histogram) adapts slowly while the match
+  is good.
+* **RECOVERY** -- after ``lost_frames`` frames without an accepted measurement (or
+  as soon as the prediction leaves the image).  The filter keeps predicting and
+  the wrapper keeps moving the local tracker to the prediction; in addition the
+  stored appearance is searched in a window around the prediction that grows
+  with every frame and, after ``window_frames`` frames (or when the prediction
+  is outside the image), over the whole frame at low resolution, and around
+  every moving object the detector reports.  The target is re-locked when a
+  candidate's appearance similarity reaches ``relock_threshold``.  After
+  ``recovery_timeout`` frames the machine returns to LOCKING.
+
+Appearance similarity is the geometric mean of the masked zero-mean normalised
+cross-correlation with the stored template (Lewis, "Fast normalized
+cross-correlation", Vision Interface 1995) and the Bhattacharyya coefficient of
+kernel-masked colour histograms (Comaniciu, Ramesh & Meer, "Kernel-based object
+tracking", IEEE TPAMI 25(5), 2003): the template separates objects of
+different shape and texture, the histogram objects of different colour.
+
+Every :class:`TargetResult` carries the state, the confidence and a reason (the
+transition's reason on the frame it happens, otherwise what the state is doing);
+:attr:`TargetTracker.transitions` keeps the history.
+
+Examples
+--------
+>>> from livetrack.synth import SyntheticScene
+>>> scene = SyntheticScene(n_frames=40, n_objects=1, seed=1, enter_leave=False, empty_frames=5)
+>>> image, truth = scene.render(10)
+>>> tt = TargetTracker("ncc")
+>>> tt.init(image, truth.boxes[0]).reason
+'locked on the given box'
+>>> r = tt.update(scene.render(11)[0])
+>>> r.state.value, r.ok
+('tracking', True)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import cv2
+import numpy as np
+
+from livetrack.detect.motion import MotionDetector
+from livetrack.errors import ConfigError, ModelError
+from livetrack.motion.base import as_uint8_image
+from livetrack.track.assignment import iou_matrix
+from livetrack.track.single.base import SingleTracker, check_box
+from livetrack.track.single.kalman_assist import ASSIST_MODELS, KalmanAssisted, build_single_tracker
+from livetrack.types import Detections, Frame
+
+__all__ = ["TargetResult", "TargetState", "TargetTracker", "Transition"]
+
+_HIST_BINS = 8  # per BGR channel
+_BLUR = 1.0  # Gaussian sigma (pixels) applied before every appearance comparison
+_TEMPLATE_MAX = 48  # stored template: longer side at most this many pixels
+_CORE = 0.7  # the search template is the central 70 % of the box (inside an ellipse)
+_MIN_SEARCH_PX = 6  # the low-resolution search keeps the core template at least this big
+_PEAKS = 3  # candidates taken from each correlation map
+_MAX_DETECTIONS = 8  # detections examined per frame in recovery (largest first)
+
+
+class TargetState(StrEnum):
+    """State of the single-target machine (seed thesis, section 3.2)."""
+
+    LOCKING = "locking"
+    TRACKING = "tracking"
+    RECOVERY = "recovery"
+
+
+@dataclass(frozen=True, slots=True)
+class TargetResult:
+    """What :meth:`TargetTracker.update` reports for one frame.
+
+    Attributes
+    ----------
+    box : np.ndarray
+        ``(4,)`` float32 ``xyxy``: the tracked box (TRACKING), the Kalman prediction
+        (RECOVERY; it may lie partly or wholly outside the image), the leading candidate
+        or zeros (LOCKING).
+    score : float
+        Confidence in ``[0, 1]``: the tracker's score while tracking, a decaying value while
+        predicting, the candidate's progress ``seen / lock_frames`` while locking.
+    ok : bool
+        True when ``box`` is a current estimate of the target (state TRACKING).
+    state : TargetState
+        State after this frame.
+    reason : str
+        The reason of the transition made on this frame (e.g. ``"lost: score 0.21 < 0.35
+        for 3 frames"``), otherwise what the state is doing (e.g. ``"tracking: score 0.91"``).
+    frame : int
+        0-based index of the frame (counted by the tracker, or the :class:`Frame`'s index).
+    changed : bool
+        True when a transition happened on this frame.
+    """
+
+    box: np.ndarray
+    score: float
+    ok: bool
+    state: TargetState
+    reason: str
+    frame: int
+    changed: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    """One state change of the machine: ``before -> after`` at ``frame``, with its reason."""
+
+    frame: int
+    before: TargetState
+    after: TargetState
+    reason: str
+
+
+def _clip_box(box: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    h, w = shape[:2]
+    return np.array([max(0.0, box[0]), max(0.0, box[1]), min(float(w), box[2]),
+                     min(float(h), box[3])], np.float64)
+
+
+def _int_region(box: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    c = _clip_box(box, shape)
+    return (int(np.floor(c[0])), int(np.floor(c[1])), int(np.ceil(c[2])), int(np.ceil(c[3])))
+
+
+def _ellipse_mask(w: int, h: int) -> np.ndarray:
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    u = (xx + 0.5) / w * 2.0 - 1.0
+    v = (yy + 0.5) / h * 2.0 - 1.0
+    return ((u * u + v * v) <= 1.0).astype(np.uint8) * 255
+
+
+def _bgr(image: np.ndarray) -> np.ndarray:
+    return image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+
+
+def _smooth(image: np.ndarray, region: tuple[int, int, int, int]) -> np.ndarray:
+    """BGR crop ``x1, y1, x2, y2`` of ``image`` after a Gaussian blur of ``_BLUR`` pixels.
+
+    The blur makes the correlation tolerant of the sub-pixel misalignment between integer
+    boxes and a moving target: on the synthetic scenes it raises the worst same-object
+    similarity from about 0.4 to 0.75 while different objects stay below 0.35.
+    """
+    x1, y1, x2, y2 = region
+    h, w = image.shape[:2]
+    m = int(np.ceil(3 * _BLUR))
+    X1, Y1, X2, Y2 = max(0, x1 - m), max(0, y1 - m), min(w, x2 + m), min(h, y2 + m)
+    sub = cv2.GaussianBlur(_bgr(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
+    return sub[y1 - Y1:y2 - Y1, x1 - X1:x2 - X1]
+
+
+class _Appearance:
+    """Stored target appearance: a BGR template with an elliptic mask and a colour histogram."""
+
+    def __init__(self, image: np.ndarray, box: np.ndarray) -> None:
+        patch = self._patch(image, box)
+        if patch is None:
+            raise ConfigError(f"TargetTracker: box {box.tolist()} is too small to learn from")
+        h, w = patch.shape[:2]
+        s = min(1.0, _TEMPLATE_MAX / max(h, w))
+        self.size = (max(3, round(w * s)), max(3, round(h * s)))
+        self.mask = _ellipse_mask(*self.size)
+        self.template = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        self.hist = self._hist(self.template)
+
+    @staticmethod
+    def _patch(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
+        """The BGR pixels inside ``box``, smoothed (see :func:`_smooth`)."""
+        x1, y1, x2, y2 = _int_region(box, image.shape)
+        if x2 - x1 < 3 or y2 - y1 < 3:
+            return None
+        return _smooth(image, (x1, y1, x2, y2))
+
+    def _hist(self, patch: np.ndarray) -> np.ndarray:
+        hist = cv2.calcHist([patch.astype(np.float32)], [0, 1, 2], self.mask,
+                            [_HIST_BINS] * 3, [0, 256] * 3)
+        return hist / max(float(hist.sum()), 1e-9)
+
+    def similarity(self, image: np.ndarray, box: np.ndarray) -> tuple[float, float, float]:
+        """``(score, ncc, bhattacharyya)`` of the image inside ``box`` against the model.
+
+        The part of ``box`` outside the image counts as a mismatch (the score is scaled by
+        the fraction of the box inside the image).
+        """
+        b = np.asarray(box, np.float64)
+        area = max((b[2] - b[0]) * (b[3] - b[1]), 1e-9)
+        c = _clip_box(b, image.shape)
+        inside = max(0.0, (c[2] - c[0])) * max(0.0, (c[3] - c[1])) / area
+        patch = self._patch(image, b)
+        if patch is None or inside <= 0:
+            return 0.0, 0.0, 0.0
+        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        r = cv2.matchTemplate(patch, self.template, cv2.TM_CCOEFF_NORMED, mask=self.mask)
+        ncc = float(np.nan_to_num(r[0, 0], nan=0.0, posinf=0.0, neginf=0.0))
+        bc = 1.0 - cv2.compareHist(self._hist(patch), self.hist, cv2.HISTCMP_BHATTACHARYYA) ** 2
+        score = float(np.sqrt(max(ncc, 0.0) * max(bc, 0.0)) * min(1.0, inside))
+        return score, ncc, float(bc)
+
+    def blend(self, image: np.ndarray, box: np.ndarray, rate: float) -> None:
+        """Running-average update of the template and the histogram."""
+        patch = self._patch(image, box)
+        if patch is None or rate <= 0:
+            return
+        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        cv2.addWeighted(self.template, 1.0 - rate, patch, rate, 0.0, dst=self.template)
+        self.hist = (1.0 - rate) * self.hist + rate * self._hist(patch)
+
+    def search(self, image: np.ndarray, region: np.ndarray, size: tuple[float, float],
+               scale: float) -> list[np.ndarray]:
+        """Boxes of size ``size`` at the best correlation peaks of the core template in
+        ``region`` (``xyxy``), searched at ``scale`` times the image resolution."""
+        x1, y1, x2, y2 = _int_region(region, image.shape)
+        w, h = size
+        cw, ch = max(3, round(_CORE * w * scale)), max(3, round(_CORE * h * scale))
+        rw, rh = round((x2 - x1) * scale), round((y2 - y1) * scale)
+        if rw < cw + 1 or rh < ch + 1:
+            return []
+        sub = _smooth(image, (x1, y1, x2, y2))
+        if scale != 1.0:
+            sub = cv2.resize(sub, (rw, rh), interpolation=cv2.INTER_AREA)
+        tw, th = self.size
+        m0, m1 = round(tw * (1 - _CORE) / 2), round(th * (1 - _CORE) / 2)
+        core = self.template[m1:th - m1, m0:tw - m0]
+        core = cv2.resize(core, (cw, ch), interpolation=cv2.INTER_AREA)
+        resp = cv2.matchTemplate(sub.astype(np.float32), core, cv2.TM_CCOEFF_NORMED)
+        resp = np.nan_to_num(resp, nan=-1.0, posinf=-1.0, neginf=-1.0)
+        k = max(3, (min(cw, ch) // 2) | 1)
+        peak = (resp >= cv2.dilate(resp, np.ones((k, k), np.uint8))) & (resp > 0.2)
+        ys, xs = np.nonzero(peak)
+        if not len(ys):
+            return []
+        order = np.argsort(resp[ys, xs])[::-1][:_PEAKS]
+        cx = x1 + (xs[order] + cw / 2.0) / scale
+        cy = y1 + (ys[order] + ch / 2.0) / scale
+        return [np.array([x - w / 2, y - h / 2, x + w / 2, y + h / 2]) for x, y in zip(cx, cy,
+                                                                                   strict=True)]
+
+
+class TargetTracker:
+    """Lock onto one target, track it, and recover it after occlusion or exit.
+
+    Parameters
+    ----------
+    tracker : str, SingleTracker or callable
+        The local tracker: a name of
+        :data:`livetrack.track.single.registry.SINGLE_TRACKERS` (built with
+        ``tracker_params``), a :class:`SingleTracker` instance, or a factory (a class or a
+        function with no arguments) that returns one.
+    detector : MotionDetector or None
+        Moving-object detector for automatic locking and for recovery candidates.  It sees
+        every frame (its background model learns online).  ``None``: no detector until
+        :meth:`update` needs one to lock automatically, when a default
+        :class:`~livetrack.detect.motion.MotionDetector` is built.
+    model : str
+        Kalman motion model of the target: ``"cv"`` or ``"ca"``.
+    lock_frames : int
+        A detection is confirmed as the target after persisting this many consecutive
+        frames.
+    lock_iou : float
+        Overlap (IoU) a detection needs with the candidate's previous box to continue it.
+    lock_margin : float
+        A candidate is confirmed only when its box is at least this many pixels inside the
+        image (objects still entering through the border are not locked half-seen).
+    lock_motion : float
+        A candidate is confirmed only when its centre has moved at least this many pixels
+        since it was first seen (a static false detection, e.g. a ghost, is not locked).
+    lost_frames : int
+        Frames in a row without an accepted measurement before TRACKING turns to RECOVERY.
+    min_score : float
+        Absolute score the local tracker needs (see
+        :class:`~livetrack.track.single.kalman_assist.KalmanAssisted`).
+    relative_score : float
+        Score the local tracker needs relative to its running mean.
+    relock_threshold : float
+        Appearance similarity in ``[0, 1]`` a candidate needs to be re-locked.
+    drift_threshold : float
+        While tracking, a box whose appearance similarity stays below this for
+        ``lost_frames`` frames means the local tracker has drifted off the target (some
+        trackers keep a confident score on the background): the machine turns to RECOVERY.
+        0 disables the check.
+    recovery_timeout : int
+        Frames of RECOVERY before giving up and returning to LOCKING.
+    window_frames : int
+        Frames of the growing local window search before the whole frame is searched.
+    window_growth : float
+        The search window's half-size grows by this many box sizes per recovery frame (from
+        one box size).
+    lowres_width : int
+        Image width of the whole-frame search (the frame is downscaled to it).
+    appearance_rate : float
+        Learning rate of the stored appearance while tracking well (0 keeps the first one).
+    tracker_params : dict or None
+        Constructor arguments of the local tracker when ``tracker`` is a name.
+
+    Attributes
+    ----------
+    state : TargetState
+        Current state.
+    transitions : list[Transition]
+        Every state change so far, oldest first.
+    kalman : KalmanAssisted or None
+        The local tracker in its Kalman wrapper (None before the first lock).
+
+    Raises
+    ------
+    ConfigError
+        For an out-of-range parameter or an unknown tracker name.
+    """
+
+    def __init__(
+        self,
+        tracker: str | SingleTracker | Callable[[], SingleTracker] = "dcf",
+        detector: MotionDetector | None = None,
+        model: str = "cv",
+        lock_frames: int = 5,
+        lock_iou: float = 0.3,
+        lock_margin: float = 2.0,
+        lock_motion: float = 2.0,
+        lost_frames: int = 3,
+        min_score: float = 0.1,
+        relative_score: float = 0.5,
+        relock_threshold: float = 0.55,
+        drift_threshold: float = 0.4,
+        recovery_timeout: int = 75,
+        window_frames: int = 15,
+        window_growth: float = 0.5,
+        lowres_width: int = 160,
+        appearance_rate: float = 0.02,
+        tracker_params: dict[str, Any] | None = None,
+    ) -> None:
+        checks = [
+            (model in ASSIST_MODELS, f"model={model!r} is not one of {ASSIST_MODELS}"),
+            (isinstance(lock_frames, int) and lock_frames >= 1,
+             f"lock_frames={lock_frames!r} must be an int >= 1"),
+            (0.0 < lock_iou <= 1.0, f"lock_iou={lock_iou} must lie in (0, 1]"),
+            (lock_margin >= 0, f"lock_margin={lock_margin} must be >= 0"),
+            (lock_motion >= 0, f"lock_motion={lock_motion} must be >= 0"),
+            (isinstance(lost_frames, int) and lost_frames >= 1,
+             f"lost_frames={lost_frames!r} must be an int >= 1"),
+            (0.0 <= relock_threshold <= 1.0,
+             f"relock_threshold={relock_threshold} must lie in [0, 1]"),
+            (0.0 <= drift_threshold <= 1.0,
+             f"drift_threshold={drift_threshold} must lie in [0, 1]"),
+            (isinstance(recovery_timeout, int) and recovery_timeout >= 1,
+             f"recovery_timeout={recovery_timeout!r} must be an int >= 1"),
+            (isinstance(window_frames, int) and window_frames >= 0,
+             f"window_frames={window_frames!r} must be an int >= 0"),
+            (window_growth >= 0, f"window_growth={window_growth} must be >= 0"),
+            (isinstance(lowres_width, int) and lowres_width >= 16,
+             f"lowres_width={lowres_width!r} must be an int >= 16"),
+            (0.0 <= appearance_rate < 1.0, f"appearance_rate={appearance_rate} must lie in [0, 1)"),
+            (detector is None or isinstance(detector, MotionDetector),
+             f"detector must be a MotionDetector or None, got {type(detector).__name__}"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigError(f"TargetTracker: {message}")
+        self._inner = self._make_inner(tracker, tracker_params)
+        self.detector = detector
+        self.model = model
+        self.lock_frames = lock_frames
+        self.lock_iou = float(lock_iou)
+        self.lock_margin = float(lock_margin)
+        self.lock_motion = float(lock_motion)
+        self.lost_frames = lost_frames
+        self.min_score = float(min_score)
+        self.relative_score = float(relative_score)
+        self.relock_threshold = float(relock_threshold)
+        self.drift_threshold = float(drift_threshold)
+        self.recovery_timeout = recovery_timeout
+        self.window_frames = window_frames
+        self.window_growth = float(window_growth)
+        self.lowres_width = lowres_width
+        self.appearance_rate = float(appearance_rate)
+        self.state = TargetState.LOCKING
+        self.transitions: list[Transition] = []
+        self.kalman: KalmanAssisted | None = None
+        self._appearance: _Appearance | None = None
+        self._frame = -1
+        self._recovery_age = 0
+        self._drift = 0
+        self._shape: tuple[int, ...] = ()
+        self._chains = np.zeros((0, 4), np.float64)  # LOCKING candidates: last boxes
+        self._chain_first = np.zeros((0, 2), np.float64)  # their first centres
+        self._chain_count = np.zeros(0, np.int64)
+        self._last_box = np.zeros(4, np.float32)
+        self._last_score = 0.0
+
+    # ------------------------------------------------------------------ setup
+    @staticmethod
+    def _make_inner(tracker: Any, params: dict[str, Any] | None) -> SingleTracker:
+        if isinstance(tracker, str | SingleTracker):
+            return build_single_tracker(tracker, params, "TargetTracker")
+        if callable(tracker):
+            if params:
+                raise ConfigError(
+                    "TargetTracker: tracker_params apply only when the tracker is given by name"
+                )
+            built = tracker()
+            if not isinstance(built, SingleTracker):
+                raise ConfigError(
+                    f"TargetTracker: the tracker factory returned {type(built).__name__}, "
+                    "not a SingleTracker"
+                )
+            return built
+        raise ConfigError(
+            "TargetTracker: tracker must be a registry name, a SingleTracker or a factory, "
+            f"got {type(tracker).__name__}"
+        )
+
+    def reset(self) -> None:
+        """Forget the target and return to LOCKING (the detector keeps its background)."""
+        self._move(TargetState.LOCKING, "reset")
+        self.kalman = None
+        self._appearance = None
+        self._drop_chains()
+
+    # -------------------------------------------------------------- interface
+    def init(self, image: np.ndarray | Frame, box: np.ndarray | tuple | list) -> TargetResult:
+        """Lock on the target inside ``box`` (``xyxy``) of ``image``; the state becomes TRACKING.
+
+        The frame also goes to the detector (when there is one), so call :meth:`update` from
+        the next frame on.
+        """
+        image, index = self._frame_of(image)
+        b = check_box(box, image.shape, "TargetTracker.init")
+        if self.detector is not None:
+            self.detector.detect(image)
+        self._lock(image, b, keep_motion=False)
+        return self._result(b, 1.0, "locked on the given box")
+
+    def update(self, image: np.ndarray | Frame) -> TargetResult:
+        """Process the next frame and return the target's box, state, confidence and reason."""
+        image, index = self._frame_of(image)
+        if self.detector is None and self.state is TargetState.LOCKING:
+            self.detector = MotionDetector()
+        detections = self.detector.detect(image) if self.detector is not None else None
+        if self.state is TargetState.LOCKING:
+            return self._step_locking(image, detections)
+        if self.state is TargetState.TRACKING:
+            return self._step_tracking(image)
+        return self._step_recovery(image, detections)
+
+    # ---------------------------------------------------------------- states
+    def _step_locking(self, image: np.ndarray, detections: Detections | None) -> TargetResult:
+        dets = np.zeros((0, 4)) if detections is None else detections.xyxy.astype(np.float64)
+        n_old = len(self._chains)
+        matched_chain = np.full(len(dets), -1)
+        if n_old and len(dets):
+            iou = iou_matrix(self._chains, dets)
+            # greedy one-to-one matching by decreasing IoU
+            pairs = np.argwhere(iou >= self.lock_iou)
+            pairs = pairs[np.argsort(-iou[pairs[:, 0], pairs[:, 1]], kind="stable")]
+            used_c, used_d = set(), set()
+            for c, d in pairs:
+                if c not in used_c and d not in used_d:
+                    used_c.add(c)
+                    used_d.add(d)
+                    matched_chain[d] = c
+        centres = 0.5 * (dets[:, :2] + dets[:, 2:])
+        first, count = centres.copy(), np.ones(len(dets), np.int64)
+        cont = np.flatnonzero(matched_chain >= 0)
+        first[cont] = self._chain_first[matched_chain[cont]]
+        count[cont] = self._chain_count[matched_chain[cont]] + 1
+        chains = dets
+        self._chains, self._chain_first, self._chain_count = chains, first, count
+        if not len(chains):
+            return self._result(np.zeros(4, np.float32), 0.0, "locking: no moving object")
+        h, w = image.shape[:2]
+        m = self.lock_margin
+        clear = ((chains[:, 0] >= m) & (chains[:, 1] >= m) & (chains[:, 2] <= w - m)
+                 & (chains[:, 3] <= h - m))
+        moved = np.hypot(*(centres - first).T) >= self.lock_motion
+        area = (chains[:, 2] - chains[:, 0]) * (chains[:, 3] - chains[:, 1])
+        ready = np.flatnonzero(clear & moved & (count >= self.lock_frames))
+        if len(ready):
+            best = ready[np.lexsort((-area[ready], -count[ready]))[0]]
+            box = chains[best].astype(np.float32)
+            self._drop_chains()
+            self._lock(image, box, keep_motion=False)
+            return self._result(box, 1.0, f"confirmed after {int(count[best])} frames "
+                                          f"(IoU >= {self.lock_iou:.2f}, {len(chains)} candidates)")
+        lead = int(np.lexsort((-area, -count))[0])
+        return self._result(chains[lead].astype(np.float32),
+                            float(count[lead]) / self.lock_frames,
+                            f"locking: {len(chains)} candidates, best seen "
+                            f"{int(count[lead])}/{self.lock_frames} frames")
+
+    def _step_tracking(self, image: np.ndarray) -> TargetResult:
+        assert self.kalman is not None and self._appearance is not None
+        r = self.kalman.update(image)
+        if self.kalman.coasting == 0:
+            sim = self._appearance.similarity(image, r.box)[0]
+            if sim >= self.relock_threshold:
+                self._appearance.blend(image, r.box, self.appearance_rate)
+            self._drift = self._drift + 1 if sim < self.drift_threshold else 0
+            if self._drift >= self.lost_frames:
+                self.kalman.mark_lost()
+                self._enter_recovery()
+                return self._result(r.box, r.score, f"lost: appearance {sim:.2f} < "
+                                    f"{self.drift_threshold:.2f} for {self.lost_frames} frames")
+            return self._result(r.box, r.score, f"tracking: score {r.score:.2f}, "
+                                                f"appearance {sim:.2f}")
+        if not self._in_view(r.box):
+            self._enter_recovery()
+            return self._result(r.box, r.score, "lost: the prediction left the image")
+        if self.kalman.coasting >= self.lost_frames:
+            why = self.kalman.last_reason
+            self._enter_recovery()
+            return self._result(r.box, r.score, f"lost: {why} for {self.lost_frames} frames")
+        return self._result(r.box, r.score, f"tracking: predicting ({self.kalman.last_reason}, "
+                                            f"{self.kalman.coasting}/{self.lost_frames})")
+
+    def _step_recovery(self, image: np.ndarray, detections: Detections | None) -> TargetResult:
+        assert self.kalman is not None and self._appearance is not None
+        self._recovery_age += 1
+        t = self._recovery_age
+        r = self.kalman.update(image)
+        if self.kalman.coasting == 0:  # the local tracker re-found it at the prediction
+            sim = self.kalman.last_similarity or 0.0
+            self._move(TargetState.TRACKING, f"re-locked: appearance {sim:.2f} (local tracker "
+                                             f"at the prediction, after {t} frames)")
+            return self._result(r.box, r.score, self.transitions[-1].reason)
+        pred = np.asarray(r.box, np.float64)
+        best, where = self._search(image, pred, t, detections)
+        if best is not None and best[0] >= self.relock_threshold:
+            score, box = best
+            c_pred, c_box = 0.5 * (pred[:2] + pred[2:]), 0.5 * (box[:2] + box[2:])
+            near = np.hypot(*(c_box - c_pred)) <= 2.0 * max(pred[2] - pred[0], pred[3] - pred[1])
+            box = box.astype(np.float32)
+            self._lock(image, box, keep_motion=bool(near), relock=True)
+            self._move(TargetState.TRACKING, f"re-locked: appearance {score:.2f} ({where}, "
+                                             f"after {t} frames)")
+            return self._result(box, score, self.transitions[-1].reason)
+        if t >= self.recovery_timeout:
+            self._move(TargetState.LOCKING, f"timeout: not re-found in {t} frames")
+            self._drop_chains()
+            return self._result(pred.astype(np.float32), 0.0, self.transitions[-1].reason)
+        seen = "none" if best is None else f"{best[0]:.2f}"
+        return self._result(pred.astype(np.float32), r.score,
+                            f"recovery: predicting, {where} search (best appearance {seen}), "
+                            f"{t}/{self.recovery_timeout} frames")
+
+    # -------------------------------------------------------------- recovery
+    def _search(self, image: np.ndarray, pred: np.ndarray, t: int,
+                detections: Detections | None) -> tuple[tuple[float, np.ndarray] | None, str]:
+        """Best ``(appearance, box)`` among the candidates of this recovery frame."""
+        app = self._appearance
+        assert app is not None and self.kalman is not None
+        h, w = image.shape[:2]
+        bw, bh = float(pred[2] - pred[0]), float(pred[3] - pred[1])
+        size = (bw, bh)
+        side = max(bw, bh)
+        half = side * (1.0 + self.window_growth * t)
+        cx, cy = 0.5 * (pred[0] + pred[2]), 0.5 * (pred[1] + pred[3])
+        window = np.array([cx - half, cy - half, cx + half, cy + half])
+        local = t <= self.window_frames and self._in_view(pred)
+        if local:
+            region, scale, where = window, 1.0, "window"
+        else:
+            region = np.array([0.0, 0.0, w, h])
+            scale = min(1.0, max(self.lowres_width / w, _MIN_SEARCH_PX / (_CORE * min(bw, bh))))
+            where = "whole-frame"
+        boxes = app.search(image, region, size, scale)
+        if scale < 1.0:  # refine the low-resolution peaks at full resolution
+            r = 1.0 / scale + 2.0
+            boxes = [b for box in boxes
+                     for b in app.search(image, box + np.array([-r, -r, r, r]), size, 1.0)[:1]]
+        if detections is not None and len(detections):
+            d = detections.xyxy.astype(np.float64)
+            if local:  # only the detections that overlap the window
+                d = d[(d[:, 2] > window[0]) & (d[:, 0] < window[2]) & (d[:, 3] > window[1])
+                      & (d[:, 1] < window[3])]
+            d = d[np.argsort(-(d[:, 2] - d[:, 0]) * (d[:, 3] - d[:, 1]))[:_MAX_DETECTIONS]]
+            pad = np.array([-bw, -bh, bw, bh]) * 0.5
+            for det in d:
+                boxes += app.search(image, det + pad, size, 1.0)[:1]
+            if len(d):
+                where += " + detections"
+        best: tuple[float, np.ndarray] | None = None
+        m = self.lock_margin
+        for box in boxes:
+            if box[0] < m or box[1] < m or box[2] > w - m or box[3] > h - m:
+                continue  # re-lock on whole views only, as for locking
+            s = app.similarity(image, box)[0]
+            if best is None or s > best[0]:
+                best = (s, box)
+        return best, where
+
+    # --------------------------------------------------------------- helpers
+    def _frame_of(self, image: np.ndarray | Frame) -> tuple[np.ndarray, int]:
+        if isinstance(image, Frame):
+            self._frame = image.index
+            image = image.image
+        else:
+            self._frame += 1
+        image = as_uint8_image(image, "TargetTracker")
+        if self._shape and image.shape[:2] != self._shape[:2]:
+            raise ModelError(
+                f"TargetTracker: frame size {image.shape[1]}x{image.shape[0]} differs from "
+                f"{self._shape[1]}x{self._shape[0]}; create a new TargetTracker for a new source"
+            )
+        self._shape = image.shape
+        return image, self._frame
+
+    def _lock(self, image: np.ndarray, box: np.ndarray, keep_motion: bool,
+              relock: bool = False) -> None:
+        """Start (or restart) the local tracker and, on a fresh lock, learn the appearance."""
+        box = np.asarray(box, np.float32)
+        if not relock or self._appearance is None:
+            self._appearance = _Appearance(image, box)
+        if self.kalman is None:
+            self.kalman = KalmanAssisted(
+                self._inner, model=self.model, min_score=self.min_score,
+                relative_score=self.relative_score, max_coast=self.recovery_timeout,
+                verify=self._verify, verify_threshold=self.relock_threshold,
+            )
+        if relock:
+            self.kalman.relock(image, box, keep_motion=keep_motion)
+        else:
+            self.kalman.init(image, box)
+            self._move(TargetState.TRACKING, "")  # reason filled by the caller's result
+        self._recovery_age = 0
+        self._drift = 0
+
+    def _verify(self, image: np.ndarray, box: np.ndarray) -> float:
+        if self._appearance is None:
+            return 0.0
+        return self._appearance.similarity(image, box)[0]
+
+    def _enter_recovery(self) -> None:
+        self._recovery_age = 0
+        self._drift = 0
+        self._move(TargetState.RECOVERY, "")
+
+    def _in_view(self, box: np.ndarray) -> bool:
+        h, w = self._shape[:2]
+        return bool(box[2] > 0 and box[3] > 0 and box[0] < w and box[1] < h)
+
+    def _drop_chains(self) -> None:
+        self._chains = np.zeros((0, 4), np.float64)
+        self._chain_first = np.zeros((0, 2), np.float64)
+        self._chain_count = np.zeros(0, np.int64)
+
+    def _move(self, after: TargetState, reason: str) -> None:
+        self.transitions.append(Transition(self._frame, self.state, after, reason))
+        self.state = after
+
+    def _result(self, box: np.ndarray, score: float, reason: str) -> TargetResult:
+        changed = bool(self.transitions) and self.transitions[-1].frame == self._frame
+        if changed and not self.transitions[-1].reason:
+            last = self.transitions[-1]
+            self.transitions[-1] = Transition(last.frame, last.before, last.after, reason)
+        return TargetResult(
+            box=np.asarray(box, np.float32).reshape(4).copy(),
+            score=float(np.clip(score, 0.0, 1.0)),
+            ok=self.state is TargetState.TRACKING,
+            state=self.state,
+            reason=reason,
+            frame=self._frame,
+            changed=changed,
+        )

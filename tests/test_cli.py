@@ -69,11 +69,14 @@ def test_eval_cdnet_json(highway_dir, capsys):
 
 
 def test_demo_scores_against_truth(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path / "demo"), "--quiet"]) == 0
+    out_dir = tmp_path / "demo"
+    assert main(["demo", "--out", str(out_dir), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "against exact ground truth" in out
-    f = float(out.split(" F ")[1].split()[0])
-    assert f > 0.9, out
+    coverage = float(out.split("ground truth: ")[1].split("%")[0])
+    assert coverage > 80.0, out  # measured 85.8
+    for name in ("annotated.mp4", "tracks.txt", "events.jsonl", "summary.json"):
+        assert (out_dir / name).exists(), name
 
 
 def test_detect_with_colour_rules_on_image_folder(tmp_path, capsys):

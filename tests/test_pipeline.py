@@ -11,11 +11,11 @@ import json
 import cv2
 import numpy as np
 import pytest
-from scipy.optimize import linear_sum_assignment
 
 from livetrack.draw import color_for
 from livetrack.draw_tracks import Trails, draw_tracks
 from livetrack.errors import ConfigError, DatasetError, SourceError
+from livetrack.eval.synthetic import TruthScore
 from livetrack.io.events import EventLog, read_events
 from livetrack.io.mot import read_mot_tracks
 from livetrack.pipeline import (
@@ -313,59 +313,6 @@ def test_annotated_video_has_every_frame(tmp_path):
 
 
 # --------------------------------------------------------------------------- accuracy on synthetic scenes
-
-
-def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pairwise IoU of xyxy boxes, ``(len(a), len(b))``."""
-    lt = np.maximum(a[:, None, :2], b[None, :, :2])
-    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
-    inter = np.prod(np.clip(rb - lt, 0, None), axis=2)
-    area_a = np.prod(a[:, 2:] - a[:, :2], axis=1)
-    area_b = np.prod(b[:, 2:] - b[:, :2], axis=1)
-    return inter / (area_a[:, None] + area_b[None, :] - inter)
-
-
-class TruthScore:
-    """Per-frame IoU >= 0.5 optimal matching of reported tracks to the scene's truth boxes.
-
-    ``matches[obj]`` lists ``(frame, track_id)``; an identity switch is a change of
-    the track id matched to the same truth object between two of its matches.
-    Truth objects that are fully hidden have no truth box, so they count neither
-    as matched nor as missed.
-    """
-
-    def __init__(self, warmup: int) -> None:
-        self.warmup = warmup
-        self.truth_boxes = 0
-        self.matches: dict[int, list[tuple[int, int]]] = {}
-        self.events: list[Event] = []
-
-    def add(self, index: int, truth, tracks: list[Track], events: list[Event]) -> None:
-        self.events.extend(events)
-        if index < self.warmup or not len(truth.ids):
-            return
-        self.truth_boxes += len(truth.ids)
-        if not tracks:
-            return
-        iou = _iou(np.array([t.xyxy for t in tracks], np.float64), truth.boxes.astype(np.float64))
-        rows, cols = linear_sum_assignment(-iou)
-        for r, c in zip(rows, cols, strict=True):
-            if iou[r, c] >= 0.5:
-                self.matches.setdefault(int(truth.ids[c]), []).append((index, tracks[r].id))
-
-    @property
-    def coverage(self) -> float:
-        return sum(map(len, self.matches.values())) / max(self.truth_boxes, 1)
-
-    def switches(self, obj: int, first: int = 0, last: int = 1 << 30) -> int:
-        ids = [k for f, k in self.matches.get(obj, []) if first <= f <= last]
-        return sum(a != b for a, b in zip(ids, ids[1:], strict=False))
-
-    def id_switches(self) -> dict[int, int]:
-        return {obj: self.switches(obj) for obj in self.matches}
-
-    def ids_of(self, obj: int, first: int, last: int) -> list[int]:
-        return [k for f, k in self.matches.get(obj, []) if first <= f <= last]
 
 
 def _default_tracker():

@@ -49,13 +49,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     report = run_demo(args.out, method=args.method, progress=not args.quiet)
     s = report.summary
-    print(f"demo: {s.frames} synthetic frames, method {s.method}, {s.model_fps:.0f} fps (model)")
+    print(f"demo: {s.frames} synthetic frames, {s.detector} + {s.tracker}, {s.fps:.0f} fps end to end")
     print(
-        f"against exact ground truth: precision {report.precision:.3f}, recall {report.recall:.3f}, "
-        f"F {report.f_measure:.3f}"
+        f"against exact ground truth: {report.coverage:.1%} of object boxes tracked (IoU >= 0.5), "
+        f"{report.id_switches} identity switches over {report.objects} objects"
     )
-    print(f"annotated video: {s.video}")
-    print(f"masks:           {s.masks}/")
+    for name, path in s.outputs.items():
+        print(f"{name + ':':<9}{path}")
     return 0
 
 

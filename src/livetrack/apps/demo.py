@@ -1,40 +1,38 @@
-"""``livetrack demo``: the main job on the built-in synthetic scene, scored against its exact truth."""
+"""``livetrack demo``: the whole chain on the built-in synthetic scene, scored against its exact truth.
+
+Motion detection (the default background model with the shadow and illumination
+options), multi-object tracking and the event log run on a rendered street
+scene with cast shadows, a lighting ramp, a pillar that hides an object and an
+object that leaves and comes back; the tracks are then matched to the scene's
+exact boxes (:class:`livetrack.eval.synthetic.TruthScore`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from livetrack.apps.detect import DetectSummary, run_detect
-from livetrack.motion.base import FOREGROUND
+from livetrack.apps.run import RunSummary, run_track
+from livetrack.eval.synthetic import TruthScore
+from livetrack.io.sources import parse_synth_spec
 from livetrack.motion.registry import DEFAULT_MODEL
+from livetrack.pipeline import FrameResult
 from livetrack.synth import SceneConfig, SyntheticScene
-from livetrack.types import Detections, Frame
 
-#: the scene ``livetrack demo`` renders: several objects, shadows, noise, a lighting ramp
-DEMO_SPEC = "synth:n_frames=300,n_objects=5,seed=7,shadows=True,illumination=gradual"
+#: the scene ``livetrack demo`` renders
+DEMO_SPEC = (
+    "synth:n_frames=300,n_objects=5,seed=7,shadows=True,illumination=gradual,occluder=True,reenter=True"
+)
 
 
 @dataclass
 class DemoReport:
-    """Pixel precision / recall of the demo run against the synthetic ground truth."""
+    """The run's outputs and how well its tracks cover the synthetic ground truth."""
 
-    summary: DetectSummary
-    precision: float
-    recall: float
-
-    @property
-    def f_measure(self) -> float:
-        p, r = self.precision, self.recall
-        return 2 * p * r / (p + r) if p + r else 0.0
-
-
-def _config_from_spec(spec: str) -> SceneConfig:
-    from livetrack.io.sources import parse_synth_spec
-
-    return SceneConfig(**parse_synth_spec(spec))
+    summary: RunSummary
+    coverage: float
+    id_switches: int
+    objects: int
 
 
 def run_demo(
@@ -43,26 +41,24 @@ def run_demo(
     spec: str = DEMO_SPEC,
     progress: bool = True,
 ) -> DemoReport:
-    """Run ``method`` on the synthetic scene ``spec`` and score it against exact masks.
+    """Run detection + tracking with ``method`` on ``spec`` and score the tracks.
 
-    The scene has cast shadows and a gradual lighting change, so the demo runs
-    with the shadow and illumination options on (what a user of a real camera
-    would turn on).  The first 30 frames (background learning) are not scored.
+    Truth boxes are counted after the scene's empty warm-up frames plus 10.
     """
-    scene = SyntheticScene(_config_from_spec(spec))
-    counts = np.zeros(3, np.int64)  # tp, fp, fn
+    scene = SyntheticScene(SceneConfig(**parse_synth_spec(spec)))
+    score = TruthScore(warmup=scene.config.empty_frames + 10)
 
-    def score(frame: Frame, mask: np.ndarray, _dets: Detections) -> None:
-        if frame.index < 30:
-            return
-        truth = scene.render(frame.index)[1].mask
-        pred = mask == FOREGROUND
-        counts[0] += np.count_nonzero(pred & truth)
-        counts[1] += np.count_nonzero(pred & ~truth)
-        counts[2] += np.count_nonzero(~pred & truth)
+    def on_frame(result: FrameResult) -> None:
+        truth = scene.render(result.frame.index)[1]
+        score.add(result.frame.index, truth, result.tracks, result.events)
 
-    summary = run_detect(
-        spec, method, out_dir, shadows=True, illumination=True, progress=progress, on_frame=score
+    summary = run_track(
+        spec,
+        method,
+        out_dir=out_dir,
+        params={"detector.shadows": True, "detector.illumination": True},
+        progress=progress,
+        on_frame=on_frame,
     )
-    tp, fp, fn = (int(v) for v in counts)
-    return DemoReport(summary, tp / max(tp + fp, 1), tp / max(tp + fn, 1))
+    switches = sum(score.id_switches().values())
+    return DemoReport(summary, score.coverage, switches, len(scene.objects))

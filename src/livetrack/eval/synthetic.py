@@ -1,0 +1,58 @@
+"""Score multi-object tracking on a synthetic scene against its exact ground truth.
+
+Per frame, reported tracks are matched to the scene's truth boxes by optimal
+IoU >= 0.5 assignment (scipy ``linear_sum_assignment``); an identity switch is
+a change of the track id matched to the same truth object between two of its
+matches (the CLEAR-MOT definition, Bernardin & Stiefelhagen 2008).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from livetrack.track.assignment import iou_matrix
+from livetrack.types import Event, Track
+
+
+class TruthScore:
+    """Per-frame IoU >= 0.5 optimal matching of reported tracks to the scene's truth boxes.
+
+    ``matches[obj]`` lists ``(frame, track_id)``; an identity switch is a change of
+    the track id matched to the same truth object between two of its matches.
+    Truth objects that are fully hidden have no truth box, so they count neither
+    as matched nor as missed.
+    """
+
+    def __init__(self, warmup: int) -> None:
+        self.warmup = warmup
+        self.truth_boxes = 0
+        self.matches: dict[int, list[tuple[int, int]]] = {}
+        self.events: list[Event] = []
+
+    def add(self, index: int, truth: object, tracks: list[Track], events: list[Event]) -> None:
+        self.events.extend(events)
+        if index < self.warmup or not len(truth.ids):
+            return
+        self.truth_boxes += len(truth.ids)
+        if not tracks:
+            return
+        iou = iou_matrix(np.array([t.xyxy for t in tracks], np.float64), truth.boxes.astype(np.float64))
+        rows, cols = linear_sum_assignment(-iou)
+        for r, c in zip(rows, cols, strict=True):
+            if iou[r, c] >= 0.5:
+                self.matches.setdefault(int(truth.ids[c]), []).append((index, tracks[r].id))
+
+    @property
+    def coverage(self) -> float:
+        return sum(map(len, self.matches.values())) / max(self.truth_boxes, 1)
+
+    def switches(self, obj: int, first: int = 0, last: int = 1 << 30) -> int:
+        ids = [k for f, k in self.matches.get(obj, []) if first <= f <= last]
+        return sum(a != b for a, b in zip(ids, ids[1:], strict=False))
+
+    def id_switches(self) -> dict[int, int]:
+        return {obj: self.switches(obj) for obj in self.matches}
+
+    def ids_of(self, obj: int, first: int, last: int) -> list[int]:
+        return [k for f, k in self.matches.get(obj, []) if first <= f <= last]

@@ -11,7 +11,10 @@ box (plus a velocity under the constant-velocity model).  Each frame the particl
 are propagated by the motion model, weighted by ``exp(-lambda * d^2)`` with
 ``d^2 = 1 - rho`` and ``rho`` the Bhattacharyya coefficient between the reference
 histogram and the particle's histogram, and the estimate is the weighted mean; the
-set is then resampled systematically.  Histograms are Pérez's HSV histograms
+set is then resampled systematically.  Because a box shrunk inside a uniformly
+coloured target has the same histogram as the whole target, ``d^2`` also gets a
+small penalty for the similarity of the box's surround to the reference (the
+surround of a well-fitted box is background), which lets the scale follow.  Histograms are Pérez's HSV histograms
 (``N_h x N_s`` hue-saturation bins for saturated, bright pixels and ``N_v`` value
 bins for the rest).  They are computed for all particles at once: a bin-index
 image is built once per frame over the region the particles cover, each particle
@@ -21,6 +24,8 @@ Epanechnikov profile (Nummiaro et al.).
 """
 
 from __future__ import annotations
+
+import math
 
 import cv2
 import numpy as np
@@ -92,6 +97,14 @@ class ParticleFilterTracker(SingleTracker):
         Value (0-1) below which a pixel counts in the value histogram.
     samples : int
         Each particle's histogram samples a ``samples x samples`` grid over its box.
+    ring : float
+        The surround of a box, out to ``ring`` times its size, is sampled too; its
+        similarity to the reference is penalised, which makes a box shrunk inside a
+        uniformly coloured target (whose surround is still target) less likely.
+        1 disables it.
+    ring_weight : float
+        Weight ``beta`` of the surround term: the likelihood is
+        ``exp(-lambda * ((1 - rho_box) + beta * rho_surround))``.
     learning_rate : float
         Reference-histogram update rate toward the estimate's histogram when its
         Bhattacharyya coefficient exceeds ``update_threshold`` (Nummiaro et al.);
@@ -101,8 +114,10 @@ class ParticleFilterTracker(SingleTracker):
     min_similarity : float
         The target is reported lost (``ok=False``) when the best particle's
         Bhattacharyya coefficient is below this.
-    min_scale, max_scale : float
-        Bounds of the scale factor relative to the initial box.
+    min_scale : float
+        Smallest scale factor relative to the initial box.
+    max_scale : float
+        Largest scale factor relative to the initial box.
     seed : int or None
         Seed of the random generator (same seed, same frames -> same boxes).
     """
@@ -113,7 +128,7 @@ class ParticleFilterTracker(SingleTracker):
         self,
         *,
         n_particles: int = 300,
-        motion: str = "random_walk",
+        motion: str = "constant_velocity",
         position_std: float = 0.15,
         velocity_std: float = 0.05,
         scale_std: float = 0.03,
@@ -124,6 +139,8 @@ class ParticleFilterTracker(SingleTracker):
         min_saturation: float = 0.1,
         min_value: float = 0.2,
         samples: int = 12,
+        ring: float = 1.5,
+        ring_weight: float = 0.1,
         learning_rate: float = 0.05,
         update_threshold: float = 0.7,
         min_similarity: float = 0.5,
@@ -146,6 +163,8 @@ class ParticleFilterTracker(SingleTracker):
             raise ConfigError("particle: hue_bins, sat_bins and val_bins must be >= 1")
         if samples < 2:
             raise ConfigError(f"particle: samples must be >= 2 per side, got {samples}")
+        if ring < 1 or ring_weight < 0:
+            raise ConfigError(f"particle: need ring >= 1 and ring_weight >= 0, got {ring}, {ring_weight}")
         if not 0 <= learning_rate <= 1:
             raise ConfigError(f"particle: learning_rate must be in [0, 1], got {learning_rate}")
         if not 0 < min_scale <= 1 <= max_scale:
@@ -162,6 +181,8 @@ class ParticleFilterTracker(SingleTracker):
         self.min_saturation = float(min_saturation)
         self.min_value = float(min_value)
         self.samples = int(samples)
+        self.ring = float(ring)
+        self.ring_weight = float(ring_weight)
         self.learning_rate = float(learning_rate)
         self.update_threshold = float(update_threshold)
         self.min_similarity = float(min_similarity)
@@ -172,13 +193,16 @@ class ParticleFilterTracker(SingleTracker):
         self.particles: np.ndarray | None = None
         #: Bhattacharyya coefficient of every particle before resampling
         self.similarity: np.ndarray | None = None
-        # sample grid on the unit box and its Epanechnikov weights
-        u = (np.arange(self.samples) + 0.5) / self.samples - 0.5
+        # sample grid on the box enlarged by ``ring`` (unit box = [-0.5, 0.5]^2), the inner
+        # samples weighted by an Epanechnikov profile, the surround ones uniformly
+        k = self.samples if self.ring == 1 else int(math.ceil(self.samples * self.ring))
+        u = ((np.arange(k) + 0.5) / k - 0.5) * (self.ring if k != self.samples else 1.0)
         gx, gy = np.meshgrid(u, u)
         self._gx = gx.ravel()
         self._gy = gy.ravel()
+        self._inner = (np.abs(self._gx) < 0.5) & (np.abs(self._gy) < 0.5)
         r2 = (2 * self._gx) ** 2 + (2 * self._gy) ** 2
-        self._kernel = np.maximum(1.0 - r2, 0.0) + 1e-3
+        self._kernel = np.where(self._inner, np.maximum(1.0 - r2, 0.0) + 1e-3, 1.0)
 
     # ------------------------------------------------------------------ histograms
     def _n_bins(self, color: bool) -> int:
@@ -198,8 +222,8 @@ class ParticleFilterTracker(SingleTracker):
         chromatic = (s >= self.min_saturation * 255) & (v >= self.min_value * 255)
         return np.where(chromatic, hb * self.sat_bins + sb, self.hue_bins * self.sat_bins + vb)
 
-    def _histograms(self, image: np.ndarray, states: np.ndarray) -> np.ndarray:
-        """Normalised kernel-weighted histograms ``(N, B)`` of the boxes of ``states``."""
+    def _histograms(self, image: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised histograms of the boxes of ``states`` and of their surrounds, ``(N, B)`` each."""
         h, w = image.shape[:2]
         bw = self._size[0] * states[:, 2]
         bh = self._size[1] * states[:, 2]
@@ -218,13 +242,14 @@ class ParticleFilterTracker(SingleTracker):
         nb = self._nb
         lx = np.clip(xi - x0, 0, x1 - x0 - 1)
         ly = np.clip(yi - y0, 0, y1 - y0 - 1)
-        b = bins[ly, lx]
+        # bins 0..nb-1: the box, nb..2nb-1: its surround
+        b = bins[ly, lx] + np.where(self._inner, 0, nb)[None, :]
         n = len(states)
-        idx = (np.arange(n)[:, None] * nb + b).ravel()
+        idx = (np.arange(n)[:, None] * (2 * nb) + b).ravel()
         wts = (inside * self._kernel[None, :]).ravel()
-        hist = np.bincount(idx, weights=wts, minlength=n * nb).reshape(n, nb)
-        tot = hist.sum(axis=1, keepdims=True)
-        return hist / np.maximum(tot, 1e-12)
+        hist = np.bincount(idx, weights=wts, minlength=n * 2 * nb).reshape(n, 2, nb)
+        hist /= np.maximum(hist.sum(axis=2, keepdims=True), 1e-12)
+        return hist[:, 0], hist[:, 1]
 
     # ------------------------------------------------------------------ filter
     def _init(self, image: np.ndarray, box: np.ndarray) -> None:
@@ -233,7 +258,7 @@ class ParticleFilterTracker(SingleTracker):
         self._size = np.array([b[2] - b[0], b[3] - b[1]])
         self._nb = self._n_bins(image.ndim == 3)
         state = np.array([(b[0] + b[2]) / 2, (b[1] + b[3]) / 2, 1.0, 0.0, 0.0])
-        self._ref = self._histograms(image, state[None])[0]
+        self._ref = self._histograms(image, state[None])[0][0]
         self.particles = np.repeat(state[None], self.n_particles, axis=0)
         self._state = state
         self._last_box = box.astype(np.float32)
@@ -261,10 +286,14 @@ class ParticleFilterTracker(SingleTracker):
         h, w = image.shape[:2]
         p[:, 0] = np.clip(p[:, 0], 0, w - 1)
         p[:, 1] = np.clip(p[:, 1], 0, h - 1)
-        hists = self._histograms(image, p)
-        rho = np.sqrt(hists * self._ref[None, :]).sum(axis=1)
+        hists, rings = self._histograms(image, p)
+        sq_ref = np.sqrt(self._ref)[None, :]
+        rho = (np.sqrt(hists) * sq_ref).sum(axis=1)
         self.similarity = rho
-        logw = -self.lambda_ * (1.0 - rho)
+        d2 = 1.0 - rho
+        if self.ring > 1 and self.ring_weight > 0:
+            d2 = d2 + self.ring_weight * (np.sqrt(rings) * sq_ref).sum(axis=1)
+        logw = -self.lambda_ * d2
         wts = np.exp(logw - logw.max())
         wts /= wts.sum()
         best = float(rho.max())
@@ -273,7 +302,7 @@ class ParticleFilterTracker(SingleTracker):
         if ok:
             self._state = est
             if self.learning_rate > 0:
-                est_hist = self._histograms(image, est[None])[0]
+                est_hist = self._histograms(image, est[None])[0][0]
                 if np.sqrt(est_hist * self._ref).sum() >= self.update_threshold:
                     self._ref = (1 - self.learning_rate) * self._ref + self.learning_rate * est_hist
             self._last_box = self._box_of(est)

@@ -12,12 +12,16 @@ too little saturation or value being masked out because their hue is unreliable
 window size from its zeroth moment and the orientation and axes from its second
 moments.  The reported box is the axis-aligned bounding box of that rotated rectangle.
 
-Two additions, both documented parameters: the histogram can be a ratio histogram
-(target over its surrounding ring, clipped at 1, the background suppression of
-M. J. Swain, D. H. Ballard, "Color indexing", IJCV 7(1), 1991), and a guard rejects a
-window that collapses or explodes (area outside ``[min_area, max_area]`` times the
-initial area, or a per-frame area change beyond ``max_area_change``): the frame is
-reported lost (``ok=False``) and the previous box and window are kept.
+Three additions, all documented parameters.  The histogram is by default a ratio
+histogram, target over its surrounding ring (M. J. Swain, D. H. Ballard, "Color
+indexing", IJCV 7(1), 1991), so that colours common around the target back-project
+weakly.  The moment ellipse's extent is calibrated on the first frame: the ``+-2 sigma``
+extents of a blob are not its bounding box, so later extents are rescaled by the ratio
+of the given box to the first frame's own CamShift extent.  A guard rejects a window
+that collapses or explodes (area outside ``[min_area, max_area]`` times the initial
+area, a per-frame area change beyond ``max_area_change``, or too little probability
+inside): the frame is reported lost (``ok=False``) and the previous box and window are
+kept.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from livetrack.track.single.base import SingleTracker, TrackResult
 __all__ = ["CamShiftTracker"]
 
 _CHANNELS = ("h", "hs")
+_BACKGROUNDS = ("ratio", "contrast", "none")
 
 
 class CamShiftTracker(SingleTracker):
@@ -47,14 +52,22 @@ class CamShiftTracker(SingleTracker):
         Saturation bins for ``channels="hs"``.
     min_saturation : int
         Pixels less saturated than this are ignored (their hue is unreliable).
-    min_value, max_value : int
-        Pixels darker than ``min_value`` or brighter than ``max_value`` are ignored.
-    ratio_histogram : bool
-        Divide the target histogram by that of its surrounding ring (clipped at 1) so that
-        colours common around the target back-project weakly (Swain & Ballard 1991).
-    min_area, max_area : float
-        Box area limits relative to the initial box; outside them the frame is reported
-        lost and the previous box kept (collapse / explosion guard).
+    min_value : int
+        Pixels darker than this are ignored.
+    max_value : int
+        Pixels brighter than this are ignored.
+    background : str
+        ``"ratio"`` (default): the target histogram divided by that of its surrounding ring
+        (Swain & Ballard's ratio histogram), ``"contrast"``: ``max(0, (q - o) / (q + o))``,
+        which keeps only colours commoner on the target than around it, or ``"none"``
+        (Bradski's plain target histogram).
+    calibrate_size : bool
+        Rescale the reported extent by the first frame's box-to-CamShift-extent ratio.
+    min_area : float
+        Smallest accepted box area relative to the initial box (collapse guard: below it
+        the frame is reported lost and the previous box kept).
+    max_area : float
+        Largest accepted box area relative to the initial box (explosion guard).
     max_area_change : float
         Largest accepted area ratio between consecutive boxes (either direction).
     min_score : float
@@ -76,7 +89,7 @@ class CamShiftTracker(SingleTracker):
         min_saturation: int = 30,
         min_value: int = 30,
         max_value: int = 255,
-        ratio_histogram: str = "contrast",
+        background: str = "ratio",
         calibrate_size: bool = True,
         min_area: float = 0.2,
         max_area: float = 5.0,
@@ -97,6 +110,10 @@ class CamShiftTracker(SingleTracker):
             raise ConfigError(
                 "camshift: need 0 <= min_saturation <= 255 and 0 <= min_value <= max_value <= 255"
             )
+        if background not in _BACKGROUNDS:
+            raise ConfigError(
+                f"camshift: background must be one of {', '.join(_BACKGROUNDS)}, got {background!r}"
+            )
         if not 0 < min_area <= 1 <= max_area or max_area_change < 1:
             raise ConfigError(
                 f"camshift: need 0 < min_area <= 1 <= max_area and max_area_change >= 1, got "
@@ -110,7 +127,7 @@ class CamShiftTracker(SingleTracker):
         self.min_saturation = min_saturation
         self.min_value = min_value
         self.max_value = max_value
-        self.ratio_histogram = ratio_histogram
+        self.background = background
         self.calibrate_size = calibrate_size
         self.min_area = min_area
         self.max_area = max_area
@@ -162,7 +179,7 @@ class CamShiftTracker(SingleTracker):
         inner = np.zeros_like(mask)
         inner[iy0:iy1, ix0:ix1] = mask[iy0:iy1, ix0:ix1]
         hist = self._histogram(hsv, inner).astype(np.float64)
-        if self.ratio_histogram != "none":
+        if self.background != "none":
             bw, bh = x2 - x1, y2 - y1
             k = (np.sqrt(3.0) - 1) / 2  # a ring of twice the target's area (three in all)
             ox0, oy0 = int(max(0, np.floor(x1 - k * bw))), int(max(0, np.floor(y1 - k * bh)))
@@ -174,7 +191,7 @@ class CamShiftTracker(SingleTracker):
             q = hist / max(hist.sum(), 1.0)
             o = surround / max(surround.sum(), 1.0)
             with np.errstate(divide="ignore", invalid="ignore"):
-                if self.ratio_histogram == "ratio":
+                if self.background == "ratio":
                     hist = q / (o + 1e-3 * q.max())  # Swain & Ballard's ratio, smoothed
                 else:  # "contrast": (q - o) / (q + o), only colours commoner on the target
                     hist = np.where(q > 0, np.clip((q - o) / (q + o), 0.0, 1.0), 0.0)

@@ -34,7 +34,8 @@ last good box is kept and the next search window is enlarged to find it again.
 
 The search window is resampled (``cv2.warpAffine``) to the template's resolution, so
 the template keeps one fixed pixel size and a scale change is a different sampling
-step of the window.
+step of the window.  Matching is weighted by an elliptical mask (``mask_floor``) so
+that the background in the box corners counts less than the target in its centre.
 """
 
 from __future__ import annotations
@@ -137,6 +138,10 @@ class TemplateTracker(SingleTracker):
         resolution, which bounds the cost per frame.
     color : bool
         Match the three BGR channels (True) or the gray image.
+    mask_floor : float
+        Matching weights ``max(floor, 1 - r^2)`` over the template (``r`` the normalised
+        distance from its centre): the centre, where the target is, counts more than the
+        corners, where the box holds background.  1 gives uniform weights (faster, no mask).
     """
 
     name = "ncc"
@@ -186,6 +191,8 @@ class TemplateTracker(SingleTracker):
                 f"ncc: need -1 <= lost_threshold <= update_threshold <= 1, got {lost_threshold}, "
                 f"{update_threshold}"
             )
+        if not 0 <= mask_floor <= 1:
+            raise ConfigError(f"ncc: mask_floor must be in [0, 1], got {mask_floor}")
         if recovery_factor < 1 or drift_radius < 0 or max_template_side < 4:
             raise ConfigError(
                 "ncc: need recovery_factor >= 1, drift_radius >= 0 and max_template_side >= 4"

@@ -372,6 +372,29 @@ class BatchKalman:
         self.x = np.concatenate([self.x, x])
         self.P = np.concatenate([self.P, P])
 
+    def reinitiate(self, index: np.ndarray, z: np.ndarray) -> None:
+        """Restart tracks ``index`` at measurements ``z`` ``(M, 4)``, keeping their centre velocity.
+
+        The box, the size rates and every higher derivative are reset and ``P`` gets the
+        uncertainty of a new track (:meth:`initiate`); only the centre velocity survives.  For
+        a track re-acquired after a long gap, whose coasted state (and its covariance, scaled
+        by a possibly collapsed box) says little about where the object now is.
+        """
+        index = np.asarray(index, np.intp)
+        if not len(index):
+            return
+        z = np.asarray(z, np.float64).reshape(-1, _DIM_Z)
+        x = np.zeros((len(index), self.n))
+        x[:, :_DIM_Z] = z
+        if self.k > 1:
+            x[:, _DIM_Z : _DIM_Z + 2] = self.x[index, _DIM_Z : _DIM_Z + 2]
+        sc = self._scale(z)
+        std = np.concatenate([sc * self._r_std] + [sc * self._v0_std] * (self.k - 1), axis=1)
+        P = np.zeros((len(index), self.n, self.n))
+        P[:, self._diag_n, self._diag_n] = std * std
+        self.x[index] = x
+        self.P[index] = P
+
     def keep(self, mask: np.ndarray) -> None:
         """Keep only the tracks where ``mask`` (bool ``(N,)`` or index array) selects."""
         self.x = self.x[mask]

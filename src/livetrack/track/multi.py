@@ -80,9 +80,14 @@ _STATES = (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY)
 _COAST_DECAY = 0.9  # reported score factor per coasted frame
 _FIT_MEMORY = 0.3  # weight of the newest prediction IoU in a track's running fit
 _BUFFER_CAP = 4  # recovery_buffer grows for at most this many missed frames
+_SHRINK = 0.9  # a match whose box area is below this times the remembered size keeps that size
+_DIR_TRAVEL = 0.5  # check the direction of a recovery match once the coasted travel exceeds
+# this many remembered box sizes (a slow track may reappear on any side)
 # columns of the integer and float bookkeeping arrays (one row per live track)
 _ID, _ST, _HITS, _MISS, _AGE = range(5)
 _SCORE, _FIT = 0, 1  # then the last matched detection box in columns 2:6
+_REF = 6  # remembered (pre-occlusion) width and height in columns 6:8
+_NF = 8
 
 #: next state indexed by ``state * 4 + matched * 2 + (hits >= min_hits)``
 _NEXT_STATE = np.array(
@@ -199,7 +204,7 @@ def _k_second_costs(iou, det_of, ints, score, low, high):  # pragma: no cover - 
 
 def _k_correct(
     x, P, r_unit, scaled, ints, flts, det_of, det, score, iou, table, min_hits, lock_window,
-    max_misses, frame_w, frame_h, new_score,
+    max_misses, frame_w, frame_h, new_score, shrink,
 ):  # pragma: no cover - run compiled
     """Kalman update of the matched tracks, bookkeeping and the lifecycle table, in place.
 
@@ -246,6 +251,9 @@ def _k_correct(
             flts[i, 1] += 0.3 * (iou[i, j] - flts[i, 1])
             for c in range(4):
                 flts[i, 2 + c] = det[j, c]
+            if (det[j, 2] - det[j, 0]) * (det[j, 3] - det[j, 1]) >= shrink * (flts[i, 6] * flts[i, 7]):
+                flts[i, 6] = x[i, 2]
+                flts[i, 7] = x[i, 3]
             ints[i, 2] += 1
             ints[i, 3] = 0
         else:
@@ -267,6 +275,59 @@ def _k_correct(
             st == 0 and ints[i, 2] + (lock_window - 1) - ints[i, 4] < min_hits
         )
     return old, ended, dead, free
+
+
+def _k_recovery_costs(
+    x, ints, flts, det_of, det, score, min_score, gate, growth, ratio, min_cos, velocity
+):  # pragma: no cover - run compiled
+    """Recovery-pass cost of the unmatched RECOVERY tracks against the free detections scoring
+    at least ``min_score`` (see ``MultiTracker._recovery_costs``); inf elsewhere.
+
+    Returns the ``(N, M)`` cost and the number of admissible cells.
+    """
+    N = x.shape[0]
+    M = det.shape[0]
+    cost = np.full((N, M), np.inf)
+    taken = np.zeros(M, np.bool_)
+    for i in range(N):
+        if det_of[i] >= 0:
+            taken[det_of[i]] = True
+    count = 0
+    for i in range(N):
+        if det_of[i] >= 0 or ints[i, 1] != 2:
+            continue
+        rw = flts[i, 6]
+        rh = flts[i, 7]
+        ra = rw * rh
+        s = np.sqrt(ra)
+        m = ints[i, 3] + 1.0
+        g = gate + growth * m
+        lx = 0.5 * (flts[i, 2] + flts[i, 4])
+        ly = 0.5 * (flts[i, 3] + flts[i, 5])
+        vx = x[i, 4] if velocity else 0.0
+        vy = x[i, 5] if velocity else 0.0
+        speed = np.sqrt(vx * vx + vy * vy)
+        check = velocity and speed * m >= _DIR_TRAVEL * s
+        for j in range(M):
+            if taken[j] or score[j] < min_score:
+                continue
+            dw = det[j, 2] - det[j, 0]
+            dh = det[j, 3] - det[j, 1]
+            if dw > ratio * rw or dh > ratio * rh or dw * dh * (ratio * ratio) < ra:
+                continue
+            cx = 0.5 * (det[j, 0] + det[j, 2])
+            cy = 0.5 * (det[j, 1] + det[j, 3])
+            d = np.sqrt((cx - x[i, 0]) ** 2 + (cy - x[i, 1]) ** 2) / s
+            if d > g:
+                continue
+            if check:
+                ex = cx - lx
+                ey = cy - ly
+                if ex * vx + ey * vy < min_cos * np.sqrt(ex * ex + ey * ey) * speed:
+                    continue
+            cost[i, j] = d
+            count += 1
+    return cost, count
 
 
 def _k_report(
@@ -330,7 +391,11 @@ def _numba_kernels() -> tuple | None:
         else:
             jit = numba.njit(cache=True, nogil=True)
             _KERNELS = tuple(
-                jit(f) for f in (_k_predict, _k_costs, _k_second_costs, _k_correct, _k_report)
+                jit(f)
+                for f in (
+                    _k_predict, _k_costs, _k_second_costs, _k_correct, _k_report,
+                    _k_recovery_costs,
+                )
             )
     return _KERNELS or None
 
@@ -416,6 +481,28 @@ class MultiTracker:
         fraction of their size per missed frame (buffered IoU, for at most 4 frames).  The
         Mahalanobis gate widens by itself as the predicted covariance grows, and GIoU keeps
         scoring boxes that no longer overlap.  0 disables it.
+    recovery_gate : float
+        Recovery pass (0 disables it): after the other passes, a coasting (RECOVERY) track may
+        take a leftover detection whose centre lies within ``recovery_gate + recovery_growth *
+        misses`` of its predicted centre, measured in units of the track's *remembered* size
+        ``sqrt(w h)`` -- the filtered size at its last match that did not shrink abruptly
+        (box area at least 0.9 of the remembered one), i.e. its size before an occlusion
+        began.  An object sliding behind a static occluder shrinks to a sliver while still
+        matched, so its coasting box collapses and no overlap cost can re-acquire it on the
+        far side.  The match must also be size-consistent (``recovery_size``) and, once the
+        coasted travel exceeds half a box, lie ahead of the track's last matched position
+        along its velocity (``recovery_min_cos``).  A recovered track restarts its Kalman
+        state at the detection, keeping its centre velocity.
+    recovery_growth : float
+        Widening of the recovery gate per missed frame, in remembered box sizes (the
+        uncertainty of a coasted position grows with the time coasted).
+    recovery_size : float
+        Size consistency of a recovery match: the detection's width and height are at most this
+        times the remembered ones and its area at least the remembered area over its square
+        (a partly visible object re-emerging from the occluder is smaller, never much larger).
+    recovery_min_cos : float
+        Direction consistency: the least cosine between the track's velocity and the step from
+        its last matched centre to the detection (0.5: within 60 degrees; -1 disables it).
     report_coasting : int
         Report a RECOVERY track's predicted box for at most this many missed frames (0 = only
         matched tracks are reported).
@@ -441,6 +528,15 @@ class MultiTracker:
         ``pip install numba``, and the first update compiles or loads them from numba's cache)
         or ``"auto"`` (numba when it is installed and supports the configuration: ``size="wh"``,
         ``cost`` IoU or GIoU, no ``gating``, no ``recovery_buffer``).  Both give the same tracks.
+
+    Notes
+    -----
+    The recovery pass is the "lost track" re-identification of the seed thesis' RECOVERY
+    state and of Wojke et al.'s cascade (a lost track gets a wider, purely geometric gate),
+    with the association made by motion alone: centre distance in the pre-occlusion box
+    size under a gate growing with the coasted time, as the position uncertainty of a
+    constant-velocity prediction does (Bar-Shalom et al. 2001, section 6.3), plus size and
+    heading consistency in place of an appearance model.
 
     Examples
     --------
@@ -474,6 +570,10 @@ class MultiTracker:
         lock_window: int | None = None,
         max_misses: int = 30,
         recovery_buffer: float = 0.0,
+        recovery_gate: float = 0.5,
+        recovery_growth: float = 0.1,
+        recovery_size: float = 2.0,
+        recovery_min_cos: float = 0.5,
         report_coasting: int = 5,
         coast_iou: float = 0.6,
         report_tentative: bool = False,
@@ -526,6 +626,22 @@ class MultiTracker:
             raise ConfigError(f"MultiTracker gating={gating!r} must be a probability in (0, 1) or None")
         if not (isinstance(recovery_buffer, int | float) and 0 <= recovery_buffer < np.inf):
             raise ConfigError(f"MultiTracker recovery_buffer={recovery_buffer!r} must be a number >= 0")
+        for name, value, low in (
+            ("recovery_gate", recovery_gate, 0.0),
+            ("recovery_growth", recovery_growth, 0.0),
+            ("recovery_size", recovery_size, 1.0),
+            ("recovery_min_cos", recovery_min_cos, -1.0),
+        ):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not low <= value < np.inf
+                or (name == "recovery_min_cos" and value > 1.0)
+            ):
+                raise ConfigError(
+                    f"MultiTracker {name}={value!r} must be a number >= {low}"
+                    + (" and <= 1" if name == "recovery_min_cos" else "")
+                )
         self.frame_size = self._check_frame_size(frame_size)
         if backend not in ("auto", "numpy", "numba"):
             raise ConfigError(f"MultiTracker backend={backend!r} must be 'auto', 'numpy' or 'numba'")
@@ -558,6 +674,10 @@ class MultiTracker:
         self.lock_window = int(lock_window)
         self.max_misses = int(max_misses)
         self.recovery_buffer = float(recovery_buffer)
+        self.recovery_gate = float(recovery_gate)
+        self.recovery_growth = float(recovery_growth)
+        self.recovery_size = float(recovery_size)
+        self.recovery_min_cos = float(recovery_min_cos)
         self.report_coasting = int(report_coasting)
         self.coast_iou = float(coast_iou)
         self.report_tentative = bool(report_tentative)
@@ -593,7 +713,7 @@ class MultiTracker:
         """Forget every track; ids start again from 1."""
         self.kf = BatchKalman(**self._kf_args)
         self._int = np.zeros((0, 5), np.int64)  # id, state, hits, misses, age
-        self._flt = np.zeros((0, 6), np.float64)  # score, fit, last detection box
+        self._flt = np.zeros((0, _NF), np.float64)  # score, fit, last box, remembered w h
         self._next_id = 1
         self.frame = -1
         self.last_events: list[Event] = []
@@ -693,6 +813,7 @@ class MultiTracker:
         nd = len(score)
         det_of = np.full(n, -1, np.intp)
         if n:
+            back = None
             # 1. Predict every track with one batched Kalman step.
             kf.predict()
             pred = z_to_xyxy(kf.x[:, :4], self.size)
@@ -721,8 +842,14 @@ class MultiTracker:
                             r, k = assign_pairs(1.0 - iou, 1.0 - self.second_pass_iou)
                             det_of[rows[r]] = lo[k]
                             fit[rows[r]] = iou[r, k]
+                # ... then leftover detections with the coasting tracks (recovery pass).
+                back = self._recover_numpy(det_of, xyxy, score) if self.recovery_gate else None
+                if back is not None:
+                    fit[back] = iou_matrix(pred[back], xyxy[det_of[back]]).diagonal()
             # 3. Correct the matched tracks, 4. advance the lifecycle.
             old, st, ended, dead = self._correct(pred, det_of, xyxy, score, fit)
+            if back is not None:
+                kf.reinitiate(back, xyxy_to_z(xyxy[det_of[back]], self.size))
             det_of = self._finish(pred, det_of, old, st, ended, dead, timestamp, events)
         if not nd:
             return det_of, None, xyxy, score
@@ -732,7 +859,7 @@ class MultiTracker:
 
     def _step_compiled(self, detections: Detections, timestamp, events):
         """Steps 1-4 in the numba kernels (the same arithmetic as :meth:`_step_numpy`)."""
-        k_predict, k_costs, k_second, k_correct, _ = self._kernels
+        k_predict, k_costs, k_second, k_correct, _, k_recovery = self._kernels
         kf = self.kf
         ints = self._int
         xyxy = detections.xyxy.astype(np.float64)
@@ -742,6 +869,7 @@ class MultiTracker:
         det_of = np.full(n, -1, np.intp)
         if not n:
             return det_of, (score >= self.new_track_score) if nd else None, xyxy, score
+        back = None
         pred = k_predict(kf.x, kf.P, kf.F, kf._q_pattern, kf.size_scaled)
         if nd:
             first = self.high_score if self._two_pass else self.score_threshold
@@ -753,16 +881,77 @@ class MultiTracker:
                 if admissible:
                     r, k = assign_pairs(c, 1.0 - self.second_pass_iou)
                     det_of[r] = k
+            if self.recovery_gate:
+                c, admissible = k_recovery(
+                    kf.x, ints, self._flt, det_of, xyxy, score, first, self.recovery_gate,
+                    self.recovery_growth, self.recovery_size, self.recovery_min_cos,
+                    self._velocity,
+                )
+                if admissible:
+                    r, k = assign_pairs(c, self._recovery_limit())
+                    det_of[r] = k
+                    back = r
         else:
             iou = np.zeros((n, 0))
         fw, fh = self.frame_size if self.frame_size is not None else (0, 0)
         old, ended, dead, free = k_correct(
             kf.x, kf.P, kf._r_var_unit, kf.size_scaled, ints, self._flt, det_of, xyxy, score, iou,
             _NEXT_STATE, self.min_hits, self.lock_window, self.max_misses, fw, fh,
-            self.new_track_score,
+            self.new_track_score, _SHRINK,
         )
+        if back is not None:
+            kf.reinitiate(back, xyxy_to_z(xyxy[det_of[back]], self.size))
         det_of = self._finish(pred, det_of, old, ints[:, _ST], ended, dead, timestamp, events)
         return det_of, free if nd else None, xyxy, score
+
+    def _recovery_limit(self) -> float:
+        """A finite assignment threshold above every admissible recovery cost."""
+        return self.recovery_gate + self.recovery_growth * (self.max_misses + 1) + 1.0
+
+    def _recover_numpy(self, det_of, xyxy, score) -> np.ndarray | None:
+        """Recovery pass (numpy path of ``_k_recovery_costs``): match the unmatched RECOVERY
+        tracks to the free detections; sets ``det_of`` and returns the re-acquired rows."""
+        ints = self._int
+        rows = _nz((det_of < 0) & (ints[:, _ST] == _RECOVERY))
+        if not len(rows):
+            return None
+        free = score >= (self.high_score if self._two_pass else self.score_threshold)
+        free[det_of[det_of >= 0]] = False
+        cols = _nz(free)
+        if not len(cols):
+            return None
+        x = self.kf.x[rows]
+        f = self._flt[rows]
+        rw, rh = f[:, _REF], f[:, _REF + 1]
+        ra = rw * rh
+        s = np.sqrt(ra)
+        m = ints[rows, _MISS] + 1.0
+        b = xyxy[cols]
+        dw, dh = b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]
+        r = self.recovery_size
+        ok = (
+            (dw[None] <= r * rw[:, None])
+            & (dh[None] <= r * rh[:, None])
+            & (dw * dh * (r * r) >= ra[:, None])
+        )
+        cx, cy = 0.5 * (b[:, 0] + b[:, 2]), 0.5 * (b[:, 1] + b[:, 3])
+        d = np.sqrt((cx[None] - x[:, :1]) ** 2 + (cy[None] - x[:, 1:2]) ** 2) / s[:, None]
+        ok &= d <= (self.recovery_gate + self.recovery_growth * m)[:, None]
+        if self._velocity:
+            vx, vy = x[:, 4:5], x[:, 5:6]
+            speed = np.sqrt(vx * vx + vy * vy)
+            check = speed[:, 0] * m >= _DIR_TRAVEL * s
+            ex = cx[None] - 0.5 * (f[:, 2:3] + f[:, 4:5])
+            ey = cy[None] - 0.5 * (f[:, 3:4] + f[:, 5:6])
+            ahead = ex * vx + ey * vy >= self.recovery_min_cos * np.sqrt(ex * ex + ey * ey) * speed
+            ok &= ahead | ~check[:, None]
+        if not ok.any():
+            return None
+        i, k = assign_pairs(np.where(ok, d, np.inf), self._recovery_limit())
+        if not len(i):
+            return None
+        det_of[rows[i]] = cols[k]
+        return rows[i]
 
     def _finish(self, pred, det_of, old, st, ended, dead, timestamp, events) -> np.ndarray:
         """Emit the events of the state changes and drop the deleted tracks."""
@@ -807,7 +996,10 @@ class MultiTracker:
             f = flts[mi]
             f[:, _SCORE] = score[dm]
             f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
-            f[:, 2:] = mb
+            f[:, 2:6] = mb
+            wh = mb[:, 2:] - mb[:, :2]
+            steady = wh[:, 0] * wh[:, 1] >= _SHRINK * (f[:, _REF] * f[:, _REF + 1])
+            f[steady, _REF:] = kf.x[mi[steady], 2:4]
             flts[mi] = f
         unmatched = ~matched
         flts[unmatched, _SCORE] *= _COAST_DECAY
@@ -840,9 +1032,10 @@ class MultiTracker:
         ints[:, _ID] = np.arange(self._next_id, self._next_id + k)
         ints[:, _ST] = _TRACKING if at_once else _LOCKING
         ints[:, _HITS] = 1
-        flts = np.zeros((k, 6))
+        flts = np.zeros((k, _NF))
         flts[:, _SCORE] = scores
-        flts[:, 2:] = boxes
+        flts[:, 2:6] = boxes
+        flts[:, _REF:] = boxes[:, 2:] - boxes[:, :2]
         self._next_id += k
         self._int = np.concatenate([self._int, ints])
         self._flt = np.concatenate([self._flt, flts])
@@ -878,7 +1071,7 @@ class MultiTracker:
         d = det_of[rows]
         if self.output_box == "detection":
             use = d >= 0
-            boxes[use] = self._flt[rows[use], 2:]
+            boxes[use] = self._flt[rows[use], 2:6]
         vel = x[:, 4:6].astype(np.float32) if self._velocity else np.zeros((len(rows), 2), np.float32)
         return rows, boxes, vel, d
 

@@ -404,15 +404,6 @@ def test_tracks_on_a_scene_with_a_pillar(pillar_run):
     assert sum(switches.values()) <= len(scene.objects), switches
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="MultiTracker cannot re-acquire a track after a full occlusion behind a static "
-    "occluder: while the object slides behind the pillar its visible box shrinks, the Kalman "
-    "size rate goes negative and the coasting box collapses to zero width, so no IoU/GIoU or "
-    "size-normalised centre gate can match the object when it re-emerges on the far side "
-    "(a recovery pass by centre distance in units of the pre-occlusion size, with a gate "
-    "growing with the misses, fixes this scene in a prototype)",
-)
 def test_object_hidden_by_the_pillar_keeps_its_id(pillar_run):
     _, score, hider, spans = pillar_run
     (_, a0, a1), _, (_, b0, b1) = spans

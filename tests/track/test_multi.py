@@ -185,6 +185,9 @@ def test_timestamps_in_events():
         (dict(frame_size=(0, 10)), "frame_size"),
         (dict(process_noise=(-1.0, 0.1)), "process_noise"),
         (dict(size="polygon"), "size"),
+        (dict(recovery_gate=-0.5), "recovery_gate"),
+        (dict(recovery_size=0.5), "recovery_size"),
+        (dict(recovery_min_cos=1.5), "recovery_min_cos"),
     ],
 )
 def test_bad_parameters_raise_config_error(kwargs, match):
@@ -195,6 +198,82 @@ def test_bad_parameters_raise_config_error(kwargs, match):
 def test_update_rejects_other_inputs():
     with pytest.raises(ConfigError, match="Detections"):
         MultiTracker().update(np.zeros((1, 4)))
+
+
+def _behind_a_pillar(emerge: str = "ahead", other: bool = False) -> list[Detections]:
+    """An object walking left at 2 px/frame slides behind a pillar (its box shrinks to a
+    sliver at the pillar's edge), is hidden for 8 frames and re-emerges as a sliver further
+    along its path (``emerge="ahead"``), or a sliver appears behind it (``"behind"``) or a box
+    three times its size appears ahead (``"large"``).  ``other``: a second walker far below."""
+    frames = []
+    pillar = 200.0  # right edge of the pillar; the object enters it moving left
+    for t in range(40):
+        cx = 260.0 - 2.0 * t
+        x1, x2 = cx - 10.0, cx + 10.0  # 20 x 30 box
+        boxes = []
+        if x1 >= pillar:
+            boxes.append([x1, 100.0, x2, 130.0])
+        elif x2 > pillar + 2.0:  # sliding behind: only the part right of the pillar is seen
+            boxes.append([pillar, 100.0, x2, 130.0])
+        frames.append(boxes)
+    # the last sliver (4 px wide) is at t = 33; then 8 frames without it
+    last = max(i for i, b in enumerate(frames) if b)
+    frames = frames[: last + 1] + [[] for _ in range(8)]
+    t0 = len(frames)
+    for t in range(t0, t0 + 10):
+        cx = 260.0 - 2.0 * t
+        if emerge == "ahead":  # re-emerging on the far side, growing from a sliver
+            x1, x2 = cx - 10.0, min(cx + 10.0, cx - 4.0 + 2.0 * (t - t0))
+            frames.append([[x1, 100.0, x2, 130.0]])
+        elif emerge == "behind":  # appears back on the side where it went in
+            frames.append([[pillar + 5.0, 100.0, pillar + 25.0, 130.0]])
+        else:  # something three times as tall ahead
+            frames.append([[cx - 10.0, 70.0, cx + 10.0, 160.0]])
+    out = []
+    for t, b in enumerate(frames):
+        if other:
+            b = b + [box(60.0 + 1.5 * t, 300.0, 30.0, 50.0)]
+        out.append(dets(b))
+    return out
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_recovery_pass_re_acquires_an_object_hidden_behind_a_pillar(backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    frames = _behind_a_pillar(other=True)
+    tr = MultiTracker(frame_size=(400, 400), backend=backend)
+    ids, events = [], []
+    for d in frames:
+        out = tr.update(d)
+        ids.append(sorted(t.id for t in out if t.xyxy[1] < 200))
+        events += [(e.kind, e.track_id) for e in tr.last_events]
+    seen = [i for i in ids if i]
+    assert seen[0] == [1] and seen[-1] == [1], ids  # the same id after the gap
+    assert ("track_lost", 1) in events and ("track_recovered", 1) in events
+    assert ("track_started", 3) not in events  # no new track for the re-emerging object
+    # the coasting box had collapsed: without the recovery pass the object gets a new id
+    plain = MultiTracker(frame_size=(400, 400), backend=backend, recovery_gate=0.0)
+    for d in frames:
+        out = plain.update(d)
+    assert sorted(t.id for t in out if t.xyxy[1] < 200) == [3]
+
+
+@pytest.mark.parametrize("emerge", ["behind", "large"])
+def test_recovery_pass_checks_direction_and_size(emerge):
+    tr = MultiTracker(frame_size=(400, 400))
+    for d in _behind_a_pillar(emerge):
+        out = tr.update(d)
+    assert [t.id for t in out] == [2]  # a new object, not the hidden one
+
+
+def test_recovery_pass_gives_the_same_tracks_on_both_backends():
+    pytest.importorskip("numba")
+    for emerge in ("ahead", "behind", "large"):
+        frames = _behind_a_pillar(emerge, other=True)
+        a = _trace(MultiTracker(frame_size=(400, 400), backend="numpy"), frames)
+        b = _trace(MultiTracker(frame_size=(400, 400), backend="numba"), frames)
+        assert a == b
 
 
 @pytest.mark.parametrize("cost", ["iou", "giou", "centre", "mahalanobis"])

@@ -81,7 +81,7 @@ _COAST_DECAY = 0.9  # reported score factor per coasted frame
 _FIT_MEMORY = 0.3  # weight of the newest prediction IoU in a track's running fit
 _BUFFER_CAP = 4  # recovery_buffer grows for at most this many missed frames
 _SHRINK = 0.9  # a match whose box area is below this times the remembered size keeps that size
-_DIR_TRAVEL = 0.5  # check the direction of a recovery match once the coasted travel exceeds
+_DIR_TRAVEL = 0.25  # check the direction of a recovery match once the coasted travel exceeds
 # this many remembered box sizes (a slow track may reappear on any side)
 # columns of the integer and float bookkeeping arrays (one row per live track)
 _ID, _ST, _HITS, _MISS, _AGE = range(5)

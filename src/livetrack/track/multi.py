@@ -33,7 +33,7 @@ tracks still unmatched that were tracked in the previous frame (ByteTrack,
 Zhang et al., ECCV 2022); correct the matched tracks; start LOCKING tracks on
 the unmatched confident detections; advance the lifecycle.  Everything is
 array arithmetic over all tracks (``backend="numpy"``) or the same arithmetic
-in five compiled kernels (``backend="numba"``, several times faster because a
+in six compiled kernels (``backend="numba"``, several times faster because a
 video frame has few tracks and numpy's per-call overhead dominates); the only
 Python loops build the returned :class:`~livetrack.types.Track` objects and
 the events.
@@ -103,7 +103,7 @@ _NEXT_STATE = np.array(
 # ------------------------------------------------------------------ compiled kernels
 # The same arithmetic as the numpy path, written as loops for numba (``backend="numba"``):
 # on the few tracks of a video frame, numpy spends its time in ~150 call overheads, which
-# these five kernels replace.  They are plain functions here and jitted on first use, so
+# these six kernels replace.  They are plain functions here and jitted on first use, so
 # importing this module never needs numba; the tests run both backends on the same input.
 
 
@@ -523,7 +523,7 @@ class MultiTracker:
         coasting boxes are reported only while inside the frame, and a coasting track whose
         centre leaves the frame ends.
     backend : str
-        ``"numpy"`` (vectorised over tracks), ``"numba"`` (the same arithmetic in three
+        ``"numpy"`` (vectorised over tracks), ``"numba"`` (the same arithmetic in six
         compiled kernels, several times faster on the few tracks of a video frame; needs
         ``pip install numba``, and the first update compiles or loads them from numba's cache)
         or ``"auto"`` (numba when it is installed and supports the configuration: ``size="wh"``,

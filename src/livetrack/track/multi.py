@@ -416,7 +416,7 @@ class MultiTracker:
     """Kalman + assignment multi-object tracker with the LOCKING / TRACKING / RECOVERY lifecycle.
 
     The defaults are tuned on the MOT15 Faster R-CNN detections of TUD-Campus and KITTI-17
-    (HOTA 57.1 / 50.7, MOTA 70.8 / 66.5; ``benchmarks/mot_sweep.py`` prints the table with
+    (HOTA 57.1 / 50.7, MOTA 71.9 / 66.5; ``benchmarks/mot_sweep.py`` prints the table with
     one lever changed at a time); the registry's ``"sort"`` preset is plain SORT for
     comparison.  The levers that matter there, in order: smoothing (``process_noise`` small
     against ``measurement_noise``: the detector's boxes jitter by about 8 % of the box size,

@@ -355,7 +355,7 @@ def _track_scene(scene, warmup: int = 10, tracker=None) -> tuple[TruthScore, Pip
 
 # Detector kestrel (the default) + the tracker `livetrack run` builds (the default registry
 # entry with MOTION_TRACKER_PARAMS).  Measured: plain scene coverage 0.904, 0 id switches;
-# pillar scene 0.850, 4 switches over 4 objects (one is the hider's, across the pillar);
+# pillar scene 0.852, 3 switches over 4 objects (the hider keeps its id across the pillar);
 # re-entering scene 0.882, 1 switch (not the re-entering object).  The floors leave a few points of margin.  Most misses are frames in
 # which two objects touch or overlap and the motion detector returns one blob for both (a
 # limit of blob detection: 9-20 % of the truth boxes of these scenes), and the first frames

@@ -121,6 +121,16 @@ def test_follows_translation_and_scale_of_a_1_3x_zoom():
     assert ious[-5:].mean() > ious0[-5:].mean() + 0.1
 
 
+def test_a_large_target_is_tracked_on_the_same_small_template():
+    frames, boxes = _sequence(n=20, zoom=1.2)
+    big = [cv2.resize(f, None, fx=4, fy=4, interpolation=cv2.INTER_LINEAR) for f in frames]
+    small_trk, big_trk = DCFTracker(), DCFTracker()
+    _, ious_small = _track(small_trk, frames, boxes)
+    _, ious_big = _track(big_trk, big, boxes * 4)
+    assert big_trk.response.shape == small_trk.response.shape  # cost independent of target size
+    assert ious_big.min() > 0.85 and abs(ious_big.mean() - ious_small.mean()) < 0.05
+
+
 def test_survives_a_brief_occluder():
     frames, boxes = _sequence(n=40, occlude=True)
     out, ious = _track(DCFTracker(), frames, boxes)

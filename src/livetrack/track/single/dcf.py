@@ -1,8 +1,8 @@
 """Discriminative correlation-filter tracking with DSST scale estimation.
 
 One job: follow one target with a kernelised correlation filter (KCF) on
-FHOG + colour features, and its size with a separate one-dimensional scale
-filter.
+FHOG + colour features, blended with a colour-histogram response, and its size
+with a separate one-dimensional scale filter.
 
 Translation follows Henriques, Caseiro, Martins & Batista, "High-speed tracking
 with kernelized correlation filters", IEEE TPAMI 37(3), 2015: a window
@@ -13,15 +13,22 @@ element-wise ridge regression in the Fourier domain (Gaussian kernel, eq. 17 and
 31 of the paper).  The model (dual coefficients and template) is a running
 linear interpolation with a learning rate.  Confidence is the response peak and
 its peak-to-sidelobe ratio (PSR) of Bolme et al., "Visual object tracking using
-adaptive correlation filters", CVPR 2010; below a threshold the model is not
-updated (occlusion), and at a lower one the target is reported lost.
+adaptive correlation filters", CVPR 2010; below an optional threshold the model
+is not updated (occlusion), and at a lower PSR, or a peak far below its running
+mean, the target is reported lost.
 
 Features are Felzenszwalb et al.'s HOG variant ("Object detection with
 discriminatively trained part-based models", TPAMI 32(9), 2010: 18 signed + 9
 unsigned orientation bins under four block normalisations and 4 texture-energy
 sums, 31 channels per cell), computed vectorised with one ``np.bincount``, plus
-the cell means of the CIE-Lab channels (a colour cue in the spirit of the
-colour names of Danelljan et al., CVPR 2014).
+the gray cell mean and the cell means of 11 colour-name probabilities (the
+colour attributes of Danelljan et al., "Adaptive color attributes for real-time
+visual tracking", CVPR 2014, here from a soft prototype table since the learned
+one is not shipped) and/or of CIE-Lab.
+
+The correlation response is blended with the object likelihood of running
+foreground / background colour histograms averaged over target-sized windows,
+as in Staple (Bertinetto et al., CVPR 2016).
 
 Scale follows Danelljan, Häger, Khan & Felsberg, "Accurate scale estimation for
 robust visual tracking", BMVC 2014 (DSST): at the new position, patches at

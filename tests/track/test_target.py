@@ -58,18 +58,18 @@ def _fully_inside(scene: SyntheticScene, truth: FrameTruth, obj: int, margin: fl
                 and b[3] <= h - margin)
 
 
-def _run(scene: SyntheticScene, target: int | None, start: int, **params) -> Run:
-    """Warm the detector up to ``start``, lock on ``target``'s box there (or lock
-    automatically when ``target`` is None) and process the rest of the scene."""
+def _run(scene: SyntheticScene, target: int, start: int, tracker: str = "dcf", **params) -> Run:
+    """Warm the detector up to ``start``, lock on ``target``'s box there and process the
+    rest of the scene."""
     detector = MotionDetector()
-    tt = TargetTracker("dcf", detector=detector, **params)
-    run = Run(tt, -1 if target is None else target)
+    tt = TargetTracker(tracker, detector=detector, **params)
+    run = Run(tt, target)
     for i in range(len(scene)):
         image, truth = scene.render(i)
         if i < start:
             detector.detect(image)
             continue
-        if i == start and target is not None:
+        if i == start:
             r = tt.init(Frame(image, i), truth.boxes[truth.ids == target][0])
         else:
             r = tt.update(Frame(image, i))
@@ -97,18 +97,21 @@ def _check_transition_bookkeeping(run: Run) -> None:
 # ----------------------------------------------------------------- behind the pillar
 
 
-@pytest.fixture(scope="module")
-def pillar() -> Run:
+@pytest.fixture(scope="module", params=["dcf", "ncc"])
+def pillar(request: pytest.FixtureRequest) -> Run:
+    """dcf reports the loss itself; the template tracker ("ncc") stays confident on the
+    pillar, and the machine notices the drift from the target's appearance."""
     scene = SyntheticScene(n_frames=150, n_objects=3, seed=0, occluder=True)
     hider = next(o.id for o in scene.objects if o.role == "hider")
-    return _run(scene, hider, _start(scene, hider, 40))
+    return _run(scene, hider, _start(scene, hider, 40), tracker=request.param)
 
 
 def test_pillar_states_and_reasons_in_order(pillar: Run) -> None:
     trs = pillar.tracker.transitions
     assert [(t.before, t.after) for t in trs] == [(L, T), (T, R), (R, T)]
     assert trs[0].reason == "locked on the given box"
-    assert trs[1].reason.startswith("lost: ")
+    lost = {"dcf": r"lost: .+ for 3 frames", "ncc": r"lost: appearance 0\.\d\d < 0\.40 for 3 frames"}
+    assert re.fullmatch(lost[pillar.tracker.kalman.inner.name], trs[1].reason)
     assert re.fullmatch(r"re-locked: appearance 0\.\d\d \(.+, after \d+ frames\)", trs[2].reason)
     _check_transition_bookkeeping(pillar)
 
@@ -116,17 +119,23 @@ def test_pillar_states_and_reasons_in_order(pillar: Run) -> None:
 def test_pillar_predicts_while_hidden_and_relocks_the_same_object(pillar: Run) -> None:
     hidden = np.array([pillar.target in t.hidden_ids for t in pillar.truths])
     assert hidden.sum() >= 8  # the object is fully hidden for several frames
-    for r, t, h in zip(pillar.results, pillar.truths, hidden, strict=True):
-        if h:
+    first_hidden = np.flatnonzero(hidden)[0]
+    for k, (r, t, h) in enumerate(zip(pillar.results, pillar.truths, hidden, strict=True)):
+        if h and (k >= first_hidden + 3 or pillar.tracker.kalman.inner.name == "dcf"):
+            # dcf says it has lost the target; a drift onto the pillar takes lost_frames to see
             assert r.state is R and not r.ok
+        if h and r.state is R:
             gt = t.hidden_boxes[t.hidden_ids == pillar.target][0]
             centre_error = np.hypot(*((r.box[:2] + r.box[2:]) / 2 - (gt[:2] + gt[2:]) / 2))
-            assert centre_error < 6.0  # the Kalman prediction runs behind the pillar with it
+            # the Kalman prediction runs behind the pillar with it (measured: at most 2.1 px
+            # with dcf; 7-16 px with the template tracker, whose boxes lag as it drifts)
+            assert centre_error < {"dcf": 4.0, "ncc": 20.0}[pillar.tracker.kalman.inner.name]
     back = np.flatnonzero(hidden)[-1] + 1  # first frame in which it shows again
     relock = pillar.frames.index(pillar.tracker.transitions[2].frame)
     assert 0 <= relock - back <= 8  # measured: 4 frames (2-5 over six seeds)
     own = pillar.iou_with(pillar.target)[relock:]
-    assert np.nanmin(own) > 0.5 and np.nanmean(own) > 0.85
+    # re-locked while still partly behind the pillar, on the visible part of the same object
+    assert own[0] > 0.3 and np.nanmin(own[3:]) > 0.5 and np.nanmean(own) > 0.85
     for other in range(3):
         if other != pillar.target:
             assert not np.any(pillar.iou_with(other)[relock:] > 0.1)

@@ -19,9 +19,12 @@ tracking it cheaply, and getting it back after it was lost::
   :class:`~livetrack.track.single.kalman_assist.KalmanAssisted` wrapper whose
   Kalman filter predicts the box and rides out short drop-outs.  The stored
   appearance (a template and a colour histogram) adapts slowly while the match
-  is good.
-* **RECOVERY** -- after ``lost_frames`` frames without an accepted measurement (or
-  as soon as the prediction leaves the image).  The filter keeps predicting and
+  is good; when the tracked box stops looking like it (``drift_threshold``) the
+  local tracker has drifted onto something else even if its own score is high,
+  and the filter is rewound to before the drift.
+* **RECOVERY** -- after ``lost_frames`` frames without an accepted measurement or
+  with a drifted box (or as soon as the prediction leaves the image).  The filter
+  keeps predicting and
   the wrapper keeps moving the local tracker to the prediction; in addition the
   stored appearance is searched in a window around the prediction that grows
   with every frame and, after ``window_frames`` frames (or when the prediction
@@ -35,7 +38,11 @@ cross-correlation with the stored template (Lewis, "Fast normalized
 cross-correlation", Vision Interface 1995) and the Bhattacharyya coefficient of
 kernel-masked colour histograms (Comaniciu, Ramesh & Meer, "Kernel-based object
 tracking", IEEE TPAMI 25(5), 2003): the template separates objects of
-different shape and texture, the histogram objects of different colour.
+different shape and texture, the histogram objects of different colour.  Both
+are computed after a 1-pixel Gaussian blur, which makes the correlation
+tolerant of the sub-pixel misalignment of integer boxes.  On the synthetic
+scenes the same object scores at least 0.75 and different objects at most 0.35
+(``relock_threshold`` 0.65, ``drift_threshold`` 0.4).
 
 Every :class:`TargetResult` carries the state, the confidence and a reason (the
 transition's reason on the frame it happens, otherwise what the state is doing);
@@ -342,8 +349,8 @@ class TargetTracker:
         lock_motion: float = 2.0,
         lost_frames: int = 3,
         min_score: float = 0.1,
-        relative_score: float = 0.5,
-        relock_threshold: float = 0.55,
+        relative_score: float = 0.35,
+        relock_threshold: float = 0.65,
         drift_threshold: float = 0.4,
         recovery_timeout: int = 75,
         window_frames: int = 15,
@@ -403,6 +410,7 @@ class TargetTracker:
         self._frame = -1
         self._recovery_age = 0
         self._drift = 0
+        self._sim_cache: tuple[Any, float] = (None, 0.0)
         self._shape: tuple[int, ...] = ()
         self._chains = np.zeros((0, 4), np.float64)  # LOCKING candidates: last boxes
         self._chain_first = np.zeros((0, 2), np.float64)  # their first centres
@@ -446,7 +454,7 @@ class TargetTracker:
         The frame also goes to the detector (when there is one), so call :meth:`update` from
         the next frame on.
         """
-        image, index = self._frame_of(image)
+        image, _ = self._frame_of(image)
         b = check_box(box, image.shape, "TargetTracker.init")
         if self.detector is not None:
             self.detector.detect(image)
@@ -455,7 +463,7 @@ class TargetTracker:
 
     def update(self, image: np.ndarray | Frame) -> TargetResult:
         """Process the next frame and return the target's box, state, confidence and reason."""
-        image, index = self._frame_of(image)
+        image, _ = self._frame_of(image)
         if self.detector is None and self.state is TargetState.LOCKING:
             self.detector = MotionDetector()
         detections = self.detector.detect(image) if self.detector is not None else None
@@ -514,14 +522,15 @@ class TargetTracker:
         assert self.kalman is not None and self._appearance is not None
         r = self.kalman.update(image)
         if self.kalman.coasting == 0:
-            sim = self._appearance.similarity(image, r.box)[0]
+            sim = self._similarity(image, r.box)
             if sim >= self.relock_threshold:
                 self._appearance.blend(image, r.box, self.appearance_rate)
             self._drift = self._drift + 1 if sim < self.drift_threshold else 0
             if self._drift >= self.lost_frames:
-                self.kalman.mark_lost()
+                self.kalman.mark_lost(rewind=self._drift)  # the drifted boxes were not it
                 self._enter_recovery()
-                return self._result(r.box, r.score, f"lost: appearance {sim:.2f} < "
+                return self._result(self.kalman.predicted_box, r.score * 0.5,
+                                    f"lost: appearance {sim:.2f} < "
                                     f"{self.drift_threshold:.2f} for {self.lost_frames} frames")
             return self._result(r.box, r.score, f"tracking: score {r.score:.2f}, "
                                                 f"appearance {sim:.2f}")
@@ -650,7 +659,15 @@ class TargetTracker:
     def _verify(self, image: np.ndarray, box: np.ndarray) -> float:
         if self._appearance is None:
             return 0.0
-        return self._appearance.similarity(image, box)[0]
+        return self._similarity(image, box)
+
+    def _similarity(self, image: np.ndarray, box: np.ndarray) -> float:
+        """Appearance similarity of ``box``, computed once per frame and box."""
+        key = (self._frame, tuple(np.asarray(box, np.float64).round(3).tolist()))
+        if self._sim_cache[0] != key:
+            assert self._appearance is not None
+            self._sim_cache = (key, self._appearance.similarity(image, box)[0])
+        return self._sim_cache[1]
 
     def _enter_recovery(self) -> None:
         self._recovery_age = 0

@@ -157,6 +157,22 @@ def test_verification_rejects_a_different_looking_reacquisition() -> None:
     assert kt.last_similarity is not None and kt.last_similarity < 0.2
 
 
+def test_mark_lost_rewinds_the_wrong_measurements() -> None:
+    xs = 100.0 + 2.0 * np.arange(20)
+    drifted = [_box(x + 30, 100) for x in xs[11:14]]  # confident but on something else
+    script = [_box(x, 100) for x in xs[1:11]] + drifted + [None] * 3
+    kt = KalmanAssisted(Scripted(script), model="cv")
+    kt.init(IMAGE, _box(xs[0], 100))
+    for _ in range(13):
+        kt.update(IMAGE)
+    assert kt.coasting == 0 and _centre(kt.predicted_box)[0] > xs[13] + 10
+    kt.mark_lost(rewind=3)
+    assert kt.coasting == 1 and kt.last_reason == "declared lost"
+    assert abs(_centre(kt.predicted_box)[0] - xs[13]) < 0.5  # as if they had never come
+    r = kt.update(IMAGE)
+    assert abs(_centre(r.box)[0] - xs[14]) < 0.5 and kt.coasting == 2
+
+
 def test_relocate_hook_is_used_when_the_tracker_has_one() -> None:
     class Movable(Scripted):
         def relocate(self, box: np.ndarray) -> None:
@@ -225,7 +241,8 @@ def test_wrapper_predicts_through_a_full_occlusion(pillar_run: dict[str, list]) 
 
 def test_build_by_name_and_errors() -> None:
     kt = KalmanAssisted("ncc", model="ca", tracker_params={"update": "fixed"})
-    assert type(kt.inner).__name__ == "TemplateTracker"
+    assert type(kt.inner).__name__ == "TemplateTracker" and kt.name == "kalman_ncc"
+    assert KalmanAssisted.name == "kalman_dcf" and KalmanAssisted().name == "kalman_dcf"
     with pytest.raises(ConfigError, match="unknown single-object tracker"):
         KalmanAssisted("nope")
     with pytest.raises(ConfigError, match="model='rw'"):

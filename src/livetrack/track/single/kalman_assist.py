@@ -5,9 +5,12 @@ small Kalman filter on the target box (centre and size) carries the target
 through the frames where the wrapped ("inner") tracker loses it, and puts the
 inner tracker back on the target when it reappears.  This is the prediction
 part of the seed thesis' lock / track / recover machine (section 3.2) and the
-classical remedy for short full occlusions (Kalman, 1960; used with
-correlation and mean-shift trackers by e.g. Comaniciu, Ramesh & Meer,
-"Kernel-based object tracking", IEEE TPAMI 25(5), 2003, section 5).
+classical remedy for short full occlusions (Kalman, 1960; combined with a
+mean-shift tracker by Comaniciu, Ramesh & Meer, "Kernel-based object
+tracking", IEEE TPAMI 25(5), 2003).  The filter is
+:class:`livetrack.track.kalman.BatchKalman` with a single row: its motion
+models and size-scaled noise (in box sizes, so one setting fits small and
+large targets) serve one target as they serve many.
 
 Per frame
 ---------
@@ -23,8 +26,15 @@ Per frame
    (``verify``);
 3. a measurement **corrects** the filter and is reported as is; otherwise the
    wrapper **coasts**: it reports the prediction (sizes held constant) and
-   **moves the inner tracker to the prediction**, so that its next local search
-   is centred where the target should be.
+   **moves the inner tracker to the prediction** -- at once when the inner
+   tracker reports no target or strays from the prediction, after
+   ``relocate_after`` frames when its score merely dips -- so that its next
+   local search is centred where the target should be.
+
+A caller with its own evidence that the measurements have gone wrong (e.g. the
+appearance check of :class:`livetrack.track.target.TargetTracker`) calls
+:meth:`KalmanAssisted.mark_lost`, which also rewinds the filter past the wrong
+measurements.
 
 Moving an arbitrary tracker
 ---------------------------
@@ -42,7 +52,7 @@ Trans. ASME J. Basic Engineering 82(1), 1960.
 Y. Bar-Shalom, X. R. Li, T. Kirubarajan, "Estimation with Applications to
 Tracking and Navigation", Wiley 2001 (chapter 6: the CV and CA models).
 D. Comaniciu, V. Ramesh, P. Meer, "Kernel-based object tracking",
-IEEE TPAMI 25(5), 2003 (section 5: Kalman prediction for the mean-shift tracker).
+IEEE TPAMI 25(5), 2003.
 
 Examples
 --------
@@ -60,6 +70,7 @@ Examples
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -70,7 +81,7 @@ from livetrack.errors import ConfigError, ModelError
 from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z
 from livetrack.track.single.base import SingleTracker, TrackResult
 
-__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "KalmanAssisted", "build_single_tracker",
+__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "MAX_REWIND", "KalmanAssisted", "build_single_tracker",
            "patch_similarity"]
 
 #: supported motion models (a subset of :data:`livetrack.track.kalman.MOTION_MODELS`)
@@ -79,7 +90,12 @@ ASSIST_MODELS = ("cv", "ca")
 #: default ``process_noise`` per model (centre, size), in box sizes per frame**order
 DEFAULT_PROCESS_NOISE: dict[str, tuple[float, float]] = {"cv": (0.01, 0.005), "ca": (0.0005, 0.0002)}
 
+#: how many frames :meth:`KalmanAssisted.mark_lost` can rewind the filter
+MAX_REWIND = 8
+
+_KEY_SCORE = 0.9  # the key patch is refreshed while the score is >= this times its running mean
 _KEY_CONTEXT = 1.0  # key patch = box grown by this many box sizes on each side
+_BLUR = 1.0  # Gaussian sigma (pixels) before comparing a candidate with the key patch
 _VERIFY_SIZE = 24  # patches are compared at about this many pixels on their longer side
 
 
@@ -135,13 +151,18 @@ def _gray(image: np.ndarray) -> np.ndarray:
 
 
 def _crop(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-    """Integer crop of ``box`` clipped to the image, or None when under 2x2 pixels."""
+    """Gray crop of ``box`` (clipped to the image) after a Gaussian blur of ``_BLUR`` pixels,
+    or None when under 2x2 pixels.  The blur makes the correlation of two crops tolerant of
+    the sub-pixel misalignment of integer boxes on a moving target."""
     h, w = image.shape[:2]
     x1, y1 = max(0, int(np.floor(box[0]))), max(0, int(np.floor(box[1])))
     x2, y2 = min(w, int(np.ceil(box[2]))), min(h, int(np.ceil(box[3])))
     if x2 - x1 < 2 or y2 - y1 < 2:
         return None
-    return image[y1:y2, x1:x2]
+    m = int(np.ceil(3 * _BLUR))
+    X1, Y1, X2, Y2 = max(0, x1 - m), max(0, y1 - m), min(w, x2 + m), min(h, y2 + m)
+    sub = cv2.GaussianBlur(_gray(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
+    return sub[y1 - Y1:y2 - Y1, x1 - X1:x2 - X1]
 
 
 def patch_similarity(a: np.ndarray, b: np.ndarray) -> float:
@@ -187,13 +208,18 @@ class KalmanAssisted(SingleTracker):
         ``verify(image, box) -> float`` appearance similarity in ``[0, 1]`` that a
         re-acquired measurement (after coasting) must reach ``verify_threshold`` with;
         ``None`` uses the normalised cross-correlation with the key patch, the target at
-        the last confident frame.
+        the last confident frame.  A given ``verify`` must also pass for the key patch to be
+        refreshed.
     verify_threshold : float
         Similarity a re-acquisition needs (0 accepts any).
     size_tolerance : float
         A re-acquired measurement's width and height must lie within this factor of the
         predicted (held) size; a box clipped by the image border or shrunk onto a fragment
         is not the reappearing target.
+    relocate_after : int
+        While coasting, the inner tracker is moved to the prediction when it reports no
+        target or strays more than half a box from the prediction, and in any case from
+        this many coasted frames on (a brief dip of the score leaves it alone).
     max_coast : int
         Report ``ok=True`` for at most this many consecutive predicted frames; afterwards
         (and whenever the prediction has left the image) ``ok`` is False.
@@ -241,19 +267,21 @@ class KalmanAssisted(SingleTracker):
         When ``tracker`` names a registered tracker whose module is missing.
     """
 
-    name = "kalman"
+    #: registry name with the default inner tracker; instances are named ``kalman_<inner>``
+    name = "kalman_dcf"
 
     def __init__(
         self,
         tracker: SingleTracker | str = "dcf",
         model: str = "cv",
         min_score: float = 0.1,
-        relative_score: float = 0.5,
+        relative_score: float = 0.35,
         score_memory: float = 0.1,
         gate: float | None = 13.8,
         verify: Callable[[np.ndarray, np.ndarray], float] | None = None,
         verify_threshold: float = 0.5,
         size_tolerance: float = 1.5,
+        relocate_after: int = 3,
         max_coast: int = 25,
         hold_size: bool = True,
         process_noise: float | tuple[float, float] | None = None,
@@ -274,6 +302,8 @@ class KalmanAssisted(SingleTracker):
             (0.0 <= verify_threshold <= 1.0,
              f"verify_threshold={verify_threshold} must lie in [0, 1]"),
             (size_tolerance >= 1.0, f"size_tolerance={size_tolerance} must be >= 1"),
+            (isinstance(relocate_after, int) and relocate_after >= 1,
+             f"relocate_after={relocate_after!r} must be an int >= 1"),
             (isinstance(max_coast, int) and max_coast >= 0,
              f"max_coast={max_coast!r} must be an int >= 0"),
             (output in ("measurement", "filtered"),
@@ -284,6 +314,7 @@ class KalmanAssisted(SingleTracker):
             if not ok:
                 raise ConfigError(f"KalmanAssisted: {message}")
         self.inner = build_single_tracker(tracker, tracker_params, "KalmanAssisted")
+        self.name = f"kalman_{self.inner.name or type(self.inner).__name__}"
         self.model = model
         self.min_score = float(min_score)
         self.relative_score = float(relative_score)
@@ -292,6 +323,7 @@ class KalmanAssisted(SingleTracker):
         self.verify = verify
         self.verify_threshold = float(verify_threshold)
         self.size_tolerance = float(size_tolerance)
+        self.relocate_after = int(relocate_after)
         self.max_coast = int(max_coast)
         self.hold_size = bool(hold_size)
         self.output = output
@@ -305,6 +337,7 @@ class KalmanAssisted(SingleTracker):
         self.last_reason = ""
         self.last_similarity: float | None = None
         self._mean_score: float | None = None
+        self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=MAX_REWIND)
         self._key: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # patch, box, gray
         self._shape: tuple[int, ...] = ()
 
@@ -336,6 +369,7 @@ class KalmanAssisted(SingleTracker):
         self.last_reason = "initialised"
         self.last_similarity = None
         self._mean_score = None
+        self._history.clear()
         self._shape = image.shape
         self._store_key(image, box)
 
@@ -345,6 +379,7 @@ class KalmanAssisted(SingleTracker):
                 f"KalmanAssisted: frame shape {image.shape} differs from the initial "
                 f"{self._shape}; call init() again for a new source"
             )
+        self._history.append((self.kf.x.copy(), self.kf.P.copy()))
         self.kf.predict()
         pred = self.predicted_box
         r = self.inner.update(image)
@@ -355,12 +390,15 @@ class KalmanAssisted(SingleTracker):
             box = np.asarray(r.box, np.float32).reshape(4)
             self.kf.update(np.array([0]), xyxy_to_z(box[None]))
             score = float(r.score)
-            confident = self._mean_score is None or score >= self._mean_score
+            # the key appearance follows the target while the score stays near its running
+            # mean (not while it sinks towards the loss threshold, e.g. into an occlusion)
+            confident = self._mean_score is None or score >= _KEY_SCORE * self._mean_score
             m = self.score_memory
             self._mean_score = score if self._mean_score is None else (
                 (1.0 - m) * self._mean_score + m * score)
             self.coasting = 0
-            if confident:
+            if confident and (self.verify is None
+                              or self._similarity(image, box) >= self.verify_threshold):
                 self._store_key(image, box)
             if self.output == "filtered":
                 box = self.predicted_box
@@ -370,7 +408,7 @@ class KalmanAssisted(SingleTracker):
             self._freeze_size()
             pred = self.predicted_box
         inside = self._visible(pred)
-        if inside:
+        if inside and self._should_relocate(r, pred):
             self._relocate(image, pred)
         base = self._mean_score if self._mean_score is not None else float(r.score)
         score = float(np.clip(base * 0.9**self.coasting, 0.0, 1.0))
@@ -411,16 +449,30 @@ class KalmanAssisted(SingleTracker):
         self.coasting = 0
         self.last_reason = "re-locked"
 
-    def mark_lost(self) -> None:
+    def mark_lost(self, rewind: int = 0) -> None:
         """Declare the target lost from outside (e.g. an appearance check of the caller).
 
         The wrapper coasts from now on: the next measurements must pass the gate and the
         verification to be accepted, and the inner tracker is moved to the prediction.
+
+        Parameters
+        ----------
+        rewind : int
+            The last ``rewind`` accepted measurements (this frame's included) were wrong:
+            the filter is restored to its state before them and predicted over those frames
+            instead, so that they do not bend the motion estimate (at most
+            :data:`MAX_REWIND` frames).
         """
+        k = min(int(rewind), len(self._history))
+        if k > 0:
+            x, P = self._history[-k]
+            self.kf.x, self.kf.P = x.copy(), P.copy()
         if self.coasting == 0:
             self.coasting = 1
             if self.hold_size:
                 self._freeze_size()
+        for _ in range(k):
+            self.kf.predict()
         self.last_reason = "declared lost"
 
     def _judge(self, image: np.ndarray, r: TrackResult, pred: np.ndarray) -> tuple[bool, str]:
@@ -457,7 +509,7 @@ class KalmanAssisted(SingleTracker):
             return float(self.verify(image, box))
         if self._key is None:
             return 1.0
-        patch = _crop(_gray(image), box)
+        patch = _crop(image, box)
         if patch is None:
             return 0.0
         return patch_similarity(self._key[2], patch)
@@ -470,7 +522,7 @@ class KalmanAssisted(SingleTracker):
         H, W = image.shape[:2]
         x1, y1 = max(0, int(np.floor(grown[0]))), max(0, int(np.floor(grown[1])))
         x2, y2 = min(W, int(np.ceil(grown[2]))), min(H, int(np.ceil(grown[3])))
-        core = _crop(_gray(image), box)
+        core = _crop(image, box)
         if x2 - x1 < 2 or y2 - y1 < 2 or core is None:
             return
         s = _VERIFY_SIZE / max(core.shape)
@@ -481,6 +533,20 @@ class KalmanAssisted(SingleTracker):
         self._key = (image[y1:y2, x1:x2].copy(), np.concatenate([np.asarray(box[:2]) - origin,
                                                                  np.asarray(box[2:]) - origin]),
                      core.copy())
+
+    def _should_relocate(self, r: TrackResult, pred: np.ndarray) -> bool:
+        """Move the inner tracker when it has lost the target, has wandered more than half a
+        box from the prediction, or has stayed unconvincing for ``relocate_after`` frames.
+
+        A learning tracker whose score merely dips for a frame or two is left alone:
+        re-initialising it would throw away the appearance model it has adapted."""
+        if not r.ok or self.coasting >= self.relocate_after:
+            return True
+        b = np.asarray(r.box, np.float64).reshape(-1)
+        if b.size != 4 or not np.all(np.isfinite(b)):
+            return True
+        d = 0.5 * np.hypot(b[0] + b[2] - pred[0] - pred[2], b[1] + b[3] - pred[1] - pred[3])
+        return bool(d > 0.5 * max(pred[2] - pred[0], pred[3] - pred[1]))
 
     def _freeze_size(self) -> None:
         """Zero the rates of the width and height (every derivative order)."""

@@ -495,8 +495,9 @@ class DCFTracker(SingleTracker):
             self._model_alphaf = (1 - rate) * self._model_alphaf + rate * alphaf
             self._model_xx = (1 - rate) * self._model_xx + rate * xx
 
-    def _train_scale(self, xs: np.ndarray, rate: float) -> None:
-        xsf = np.fft.fft(xs, axis=1)
+    def _train_scale(self, xs: np.ndarray, rate: float, xsf: np.ndarray | None = None) -> None:
+        if xsf is None:
+            xsf = np.fft.fft(xs, axis=1)
         num = self._ysf[None, :] * np.conj(xsf)
         den = np.einsum("ds,ds->s", xsf, np.conj(xsf)).real
         if rate >= 1.0:
@@ -622,10 +623,16 @@ class DCFTracker(SingleTracker):
             i = int(np.argmax(sresp))
             s = self.n_scales
             off = _parabola(sresp[i - 1], sresp[i], sresp[i + 1]) if 0 < i < s - 1 else 0.0
-            factor = self.scale_step ** (-(i + off - (s - 1) / 2))
+            steps = i + off - (s - 1) / 2
+            factor = self.scale_step ** (-steps)
             self._scale = float(np.clip(self._scale * factor, self._min_scale, self._max_scale))
             if update:
-                self._train_scale(self._scale_sample(image), self.scale_learning_rate)
+                # a sample at the new scale differs from the test sample by the scale change;
+                # under half a step apart they are nearly the same, and the test one is reused
+                if abs(steps) >= 0.5:
+                    xs = self._scale_sample(image)
+                    xsf = None
+                self._train_scale(xs, self.scale_learning_rate, xsf)
         if update:
             window = self._base_window * self._scale
             patch = _sample(image, self._pos, window, self._tmpl_sz)

@@ -88,6 +88,7 @@ _CORE = 0.7  # the search template is the central 70 % of the box (inside an ell
 _MIN_SEARCH_PX = 6  # the low-resolution search keeps the core template at least this big
 _PEAKS = 3  # candidates taken from each correlation map
 _MAX_DETECTIONS = 8  # detections examined per frame in recovery (largest first)
+_MIN_INSIDE = 0.95  # a re-lock candidate has at least this fraction of its box in the image
 
 
 class TargetState(StrEnum):
@@ -291,7 +292,9 @@ class TargetTracker:
         Overlap (IoU) a detection needs with the candidate's previous box to continue it.
     lock_margin : float
         A candidate is confirmed only when its box is at least this many pixels inside the
-        image (objects still entering through the border are not locked half-seen).
+        image (objects still entering through the border are not locked half-seen; an
+        object cut by the border for good is not locked automatically either: use
+        :meth:`init` or ``lock_margin=-1``).
     lock_motion : float
         A candidate is confirmed only when its centre has moved at least this many pixels
         since it was first seen (a static false detection, e.g. a ghost, is not locked).
@@ -364,7 +367,7 @@ class TargetTracker:
             (isinstance(lock_frames, int) and lock_frames >= 1,
              f"lock_frames={lock_frames!r} must be an int >= 1"),
             (0.0 < lock_iou <= 1.0, f"lock_iou={lock_iou} must lie in (0, 1]"),
-            (lock_margin >= 0, f"lock_margin={lock_margin} must be >= 0"),
+            (np.isfinite(lock_margin), f"lock_margin={lock_margin} must be a finite number"),
             (lock_motion >= 0, f"lock_motion={lock_motion} must be >= 0"),
             (isinstance(lost_frames, int) and lost_frames >= 1,
              f"lost_frames={lost_frames!r} must be an int >= 1"),
@@ -611,10 +614,11 @@ class TargetTracker:
             if len(d):
                 where += " + detections"
         best: tuple[float, np.ndarray] | None = None
-        m = self.lock_margin
         for box in boxes:
-            if box[0] < m or box[1] < m or box[2] > w - m or box[3] > h - m:
-                continue  # re-lock on whole views only, as for locking
+            inside = _clip_box(box, image.shape)
+            area = (box[2] - box[0]) * (box[3] - box[1])
+            if (inside[2] - inside[0]) * (inside[3] - inside[1]) < _MIN_INSIDE * area:
+                continue  # re-lock on whole views only (not on an object still entering)
             s = app.similarity(image, box)[0]
             if best is None or s > best[0]:
                 best = (s, box)

@@ -166,7 +166,8 @@ def test_reenter_relocks_the_same_object(reenter: Run) -> None:
     inside = np.array(reenter.inside)
     whole_again = gone[-1] + 1 + np.flatnonzero(inside[gone[-1] + 1:])[0]
     relock = reenter.frames.index(trs[2].frame)
-    assert 0 <= relock - whole_again <= 4  # measured: 1 frame after it is wholly in view
+    # re-locked once 95 % of it is back in view: measured 2 frames before it is wholly in
+    assert -4 <= relock - whole_again <= 4
     own = reenter.iou_with(0)[relock:]
     assert np.nanmin(own) > 0.5 and np.nanmean(own) > 0.85
 

@@ -165,6 +165,7 @@ def test_gray_input_and_determinism():
     [
         ({"padding": -1}, "padding"),
         ({"template_size": 8}, "template_size"),
+        ({"min_template_size": 128}, "min_template_size"),
         ({"learning_rate": 0}, "learning_rate"),
         ({"color_merge": 1.5}, "color_merge"),
         ({"hist_bins": 30}, "hist_bins"),

@@ -283,9 +283,12 @@ class DCFTracker(SingleTracker):
         target in each dimension (KCF: 1.5).  Larger finds faster targets but sees
         more background.
     template_size : int
-        Side in pixels of a square of the same area as the resampled window; the
-        window is resampled to this fixed size whatever the target size, so the cost
-        per frame is constant.
+        Side in pixels of a square of the same area as the resampled window; a larger
+        window is resampled down to this fixed size whatever the target size, so the
+        cost per frame is bounded.
+    min_template_size : int
+        A window smaller than ``template_size`` is not upsampled beyond its own size
+        unless it is smaller than this (small targets cost less).
     cell_size : int
         FHOG cell side in template pixels (the filter has ``template_size /
         cell_size`` cells per side for a square window).
@@ -341,6 +344,7 @@ class DCFTracker(SingleTracker):
         *,
         padding: float = 1.25,
         template_size: int = 96,
+        min_template_size: int = 64,
         cell_size: int = 4,
         color: str = "cn",
         kernel_sigma: float = 0.5,
@@ -365,9 +369,14 @@ class DCFTracker(SingleTracker):
             raise ConfigError(f"dcf: padding must be >= 0, got {padding}")
         if color not in _COLOR_FEATURES:
             raise ConfigError(f"dcf: color must be one of {', '.join(_COLOR_FEATURES)}; got {color!r}")
-        if cell_size < 1 or template_size < 4 * cell_size:
+        if cell_size < 1 or min(template_size, min_template_size) < 4 * cell_size:
             raise ConfigError(
-                f"dcf: template_size ({template_size}) must be at least 4 cells of cell_size ({cell_size})"
+                f"dcf: template_size ({template_size}) and min_template_size ({min_template_size}) "
+                f"must be at least 4 cells of cell_size ({cell_size})"
+            )
+        if min_template_size > template_size:
+            raise ConfigError(
+                f"dcf: min_template_size ({min_template_size}) must not exceed template_size ({template_size})"
             )
         for nm, v in (("learning_rate", learning_rate), ("scale_learning_rate", scale_learning_rate),
                       ("hist_learning_rate", hist_learning_rate)):
@@ -385,6 +394,7 @@ class DCFTracker(SingleTracker):
             raise ConfigError(f"dcf: lost_peak_ratio must be in [0, 1), got {lost_peak_ratio}")
         self.padding = float(padding)
         self.template_size = int(template_size)
+        self.min_template_size = int(min_template_size)
         self.cell_size = int(cell_size)
         self.color = color
         self.kernel_sigma = float(kernel_sigma)
@@ -516,7 +526,8 @@ class DCFTracker(SingleTracker):
         self._scale = 1.0
         window = self._base_target * (1 + self.padding)
         c = self.cell_size
-        k = self.template_size / math.sqrt(window[0] * window[1])
+        side = math.sqrt(window[0] * window[1])
+        k = min(max(side, self.min_template_size), self.template_size) / side
         grid_w = max(4, int(round(window[0] * k / c)))
         grid_h = max(4, int(round(window[1] * k / c)))
         grid_w += grid_w % 2

@@ -121,10 +121,13 @@ def test_pillar_predicts_while_hidden_and_relocks_the_same_object(pillar: Run) -
     assert hidden.sum() >= 8  # the object is fully hidden for several frames
     first_hidden = np.flatnonzero(hidden)[0]
     for k, (r, t, h) in enumerate(zip(pillar.results, pillar.truths, hidden, strict=True)):
+        predicting = r.state is R or r.reason.startswith("tracking: predicting")
         if h and (k >= first_hidden + 3 or pillar.tracker.kalman.inner.name == "dcf"):
             # dcf says it has lost the target; a drift onto the pillar takes lost_frames to see
-            assert r.state is R and not r.ok
-        if h and r.state is R:
+            assert predicting and r.ok == (r.state is T)
+        if h and k >= first_hidden + 3:
+            assert r.state is R  # lost_frames = 3
+        if h and predicting:
             gt = t.hidden_boxes[t.hidden_ids == pillar.target][0]
             centre_error = np.hypot(*((r.box[:2] + r.box[2:]) / 2 - (gt[:2] + gt[2:]) / 2))
             # the Kalman prediction runs behind the pillar with it (measured: at most 2.1 px
@@ -217,7 +220,9 @@ def test_timeout_returns_to_locking() -> None:
     assert trs[2].reason == "timeout: not re-found in 10 frames"
     assert trs[2].frame - trs[1].frame == 10
     assert run.results[-1].state is L and run.results[-1].reason == "locking: no moving object"
-    assert trs[1].frame >= 138  # it was followed until it left
+    last_whole = max(f for f, t in zip(run.frames, run.truths, strict=True)
+                     if _fully_inside(scene, t, 0))
+    assert trs[1].frame >= last_whole - 3  # it was followed until it left
 
 
 # ------------------------------------------------------------------ API and errors

@@ -33,16 +33,14 @@ tracking it cheaply, and getting it back after it was lost::
   candidate's appearance similarity reaches ``relock_threshold``.  After
   ``recovery_timeout`` frames the machine returns to LOCKING.
 
-Appearance similarity is the geometric mean of the masked zero-mean normalised
-cross-correlation with the stored template (Lewis, "Fast normalized
-cross-correlation", Vision Interface 1995) and the Bhattacharyya coefficient of
-kernel-masked colour histograms (Comaniciu, Ramesh & Meer, "Kernel-based object
-tracking", IEEE TPAMI 25(5), 2003): the template separates objects of
-different shape and texture, the histogram objects of different colour.  Both
-are computed after a 1-pixel Gaussian blur, which makes the correlation
-tolerant of the sub-pixel misalignment of integer boxes.  On the synthetic
-scenes the same object scores at least 0.75 and different objects at most 0.35
-(``relock_threshold`` 0.65, ``drift_threshold`` 0.4).
+Appearance similarity (:class:`~livetrack.track.single.kalman_assist.Appearance`) is
+the geometric mean of the masked zero-mean normalised cross-correlation with the
+stored template (Lewis, "Fast normalized cross-correlation", Vision Interface
+1995) and the Bhattacharyya coefficient of kernel-masked colour histograms
+(Comaniciu, Ramesh & Meer, "Kernel-based object tracking", IEEE TPAMI 25(5),
+2003), after a 1-pixel blur.  On the synthetic scenes the same object scores at
+least 0.75 and different objects at most 0.35 (``relock_threshold`` 0.65,
+``drift_threshold`` 0.4).
 
 Every :class:`TargetResult` carries the state, the confidence and a reason (the
 transition's reason on the frame it happens, otherwise what the state is doing);
@@ -68,7 +66,6 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-import cv2
 import numpy as np
 
 from livetrack.detect.motion import MotionDetector
@@ -76,17 +73,19 @@ from livetrack.errors import ConfigError, ModelError
 from livetrack.motion.base import as_uint8_image
 from livetrack.track.assignment import iou_matrix
 from livetrack.track.single.base import SingleTracker, check_box
-from livetrack.track.single.kalman_assist import ASSIST_MODELS, KalmanAssisted, build_single_tracker
+from livetrack.track.single.kalman_assist import (
+    ASSIST_MODELS,
+    Appearance,
+    KalmanAssisted,
+    build_single_tracker,
+    clip_box,
+)
 from livetrack.types import Detections, Frame
 
 __all__ = ["TargetResult", "TargetState", "TargetTracker", "Transition"]
 
-_HIST_BINS = 8  # per BGR channel
-_BLUR = 1.0  # Gaussian sigma (pixels) applied before every appearance comparison
-_TEMPLATE_MAX = 48  # stored template: longer side at most this many pixels
-_CORE = 0.7  # the search template is the central 70 % of the box (inside an ellipse)
+_CORE = 0.7  # the search template is the central 70 % of the box (see Appearance.search)
 _MIN_SEARCH_PX = 6  # the low-resolution search keeps the core template at least this big
-_PEAKS = 3  # candidates taken from each correlation map
 _MAX_DETECTIONS = 8  # detections examined per frame in recovery (largest first)
 _MIN_INSIDE = 0.95  # a re-lock candidate has at least this fraction of its box in the image
 
@@ -142,130 +141,6 @@ class Transition:
     before: TargetState
     after: TargetState
     reason: str
-
-
-def _clip_box(box: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    h, w = shape[:2]
-    return np.array([max(0.0, box[0]), max(0.0, box[1]), min(float(w), box[2]),
-                     min(float(h), box[3])], np.float64)
-
-
-def _int_region(box: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
-    c = _clip_box(box, shape)
-    return (int(np.floor(c[0])), int(np.floor(c[1])), int(np.ceil(c[2])), int(np.ceil(c[3])))
-
-
-def _ellipse_mask(w: int, h: int) -> np.ndarray:
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    u = (xx + 0.5) / w * 2.0 - 1.0
-    v = (yy + 0.5) / h * 2.0 - 1.0
-    return ((u * u + v * v) <= 1.0).astype(np.uint8) * 255
-
-
-def _bgr(image: np.ndarray) -> np.ndarray:
-    return image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-
-
-def _smooth(image: np.ndarray, region: tuple[int, int, int, int]) -> np.ndarray:
-    """BGR crop ``x1, y1, x2, y2`` of ``image`` after a Gaussian blur of ``_BLUR`` pixels.
-
-    The blur makes the correlation tolerant of the sub-pixel misalignment between integer
-    boxes and a moving target: on the synthetic scenes it raises the worst same-object
-    similarity from about 0.4 to 0.75 while different objects stay below 0.35.
-    """
-    x1, y1, x2, y2 = region
-    h, w = image.shape[:2]
-    m = int(np.ceil(3 * _BLUR))
-    X1, Y1, X2, Y2 = max(0, x1 - m), max(0, y1 - m), min(w, x2 + m), min(h, y2 + m)
-    sub = cv2.GaussianBlur(_bgr(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
-    return sub[y1 - Y1:y2 - Y1, x1 - X1:x2 - X1]
-
-
-class _Appearance:
-    """Stored target appearance: a BGR template with an elliptic mask and a colour histogram."""
-
-    def __init__(self, image: np.ndarray, box: np.ndarray) -> None:
-        patch = self._patch(image, box)
-        if patch is None:
-            raise ConfigError(f"TargetTracker: box {box.tolist()} is too small to learn from")
-        h, w = patch.shape[:2]
-        s = min(1.0, _TEMPLATE_MAX / max(h, w))
-        self.size = (max(3, round(w * s)), max(3, round(h * s)))
-        self.mask = _ellipse_mask(*self.size)
-        self.template = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        self.hist = self._hist(self.template)
-
-    @staticmethod
-    def _patch(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-        """The BGR pixels inside ``box``, smoothed (see :func:`_smooth`)."""
-        x1, y1, x2, y2 = _int_region(box, image.shape)
-        if x2 - x1 < 3 or y2 - y1 < 3:
-            return None
-        return _smooth(image, (x1, y1, x2, y2))
-
-    def _hist(self, patch: np.ndarray) -> np.ndarray:
-        hist = cv2.calcHist([patch.astype(np.float32)], [0, 1, 2], self.mask,
-                            [_HIST_BINS] * 3, [0, 256] * 3)
-        return hist / max(float(hist.sum()), 1e-9)
-
-    def similarity(self, image: np.ndarray, box: np.ndarray) -> tuple[float, float, float]:
-        """``(score, ncc, bhattacharyya)`` of the image inside ``box`` against the model.
-
-        The part of ``box`` outside the image counts as a mismatch (the score is scaled by
-        the fraction of the box inside the image).
-        """
-        b = np.asarray(box, np.float64)
-        area = max((b[2] - b[0]) * (b[3] - b[1]), 1e-9)
-        c = _clip_box(b, image.shape)
-        inside = max(0.0, (c[2] - c[0])) * max(0.0, (c[3] - c[1])) / area
-        patch = self._patch(image, b)
-        if patch is None or inside <= 0:
-            return 0.0, 0.0, 0.0
-        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        r = cv2.matchTemplate(patch, self.template, cv2.TM_CCOEFF_NORMED, mask=self.mask)
-        ncc = float(np.nan_to_num(r[0, 0], nan=0.0, posinf=0.0, neginf=0.0))
-        bc = 1.0 - cv2.compareHist(self._hist(patch), self.hist, cv2.HISTCMP_BHATTACHARYYA) ** 2
-        score = float(np.sqrt(max(ncc, 0.0) * max(bc, 0.0)) * min(1.0, inside))
-        return score, ncc, float(bc)
-
-    def blend(self, image: np.ndarray, box: np.ndarray, rate: float) -> None:
-        """Running-average update of the template and the histogram."""
-        patch = self._patch(image, box)
-        if patch is None or rate <= 0:
-            return
-        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        cv2.addWeighted(self.template, 1.0 - rate, patch, rate, 0.0, dst=self.template)
-        self.hist = (1.0 - rate) * self.hist + rate * self._hist(patch)
-
-    def search(self, image: np.ndarray, region: np.ndarray, size: tuple[float, float],
-               scale: float) -> list[np.ndarray]:
-        """Boxes of size ``size`` at the best correlation peaks of the core template in
-        ``region`` (``xyxy``), searched at ``scale`` times the image resolution."""
-        x1, y1, x2, y2 = _int_region(region, image.shape)
-        w, h = size
-        cw, ch = max(3, round(_CORE * w * scale)), max(3, round(_CORE * h * scale))
-        rw, rh = round((x2 - x1) * scale), round((y2 - y1) * scale)
-        if rw < cw + 1 or rh < ch + 1:
-            return []
-        sub = _smooth(image, (x1, y1, x2, y2))
-        if scale != 1.0:
-            sub = cv2.resize(sub, (rw, rh), interpolation=cv2.INTER_AREA)
-        tw, th = self.size
-        m0, m1 = round(tw * (1 - _CORE) / 2), round(th * (1 - _CORE) / 2)
-        core = self.template[m1:th - m1, m0:tw - m0]
-        core = cv2.resize(core, (cw, ch), interpolation=cv2.INTER_AREA)
-        resp = cv2.matchTemplate(sub.astype(np.float32), core, cv2.TM_CCOEFF_NORMED)
-        resp = np.nan_to_num(resp, nan=-1.0, posinf=-1.0, neginf=-1.0)
-        k = max(3, (min(cw, ch) // 2) | 1)
-        peak = (resp >= cv2.dilate(resp, np.ones((k, k), np.uint8))) & (resp > 0.2)
-        ys, xs = np.nonzero(peak)
-        if not len(ys):
-            return []
-        order = np.argsort(resp[ys, xs])[::-1][:_PEAKS]
-        cx = x1 + (xs[order] + cw / 2.0) / scale
-        cy = y1 + (ys[order] + ch / 2.0) / scale
-        return [np.array([x - w / 2, y - h / 2, x + w / 2, y + h / 2]) for x, y in zip(cx, cy,
-                                                                                   strict=True)]
 
 
 class TargetTracker:
@@ -351,7 +226,7 @@ class TargetTracker:
         lock_margin: float = 2.0,
         lock_motion: float = 2.0,
         lost_frames: int = 3,
-        min_score: float = 0.1,
+        min_score: float = 0.0,
         relative_score: float = 0.35,
         relock_threshold: float = 0.65,
         drift_threshold: float = 0.4,
@@ -409,7 +284,7 @@ class TargetTracker:
         self.state = TargetState.LOCKING
         self.transitions: list[Transition] = []
         self.kalman: KalmanAssisted | None = None
-        self._appearance: _Appearance | None = None
+        self._appearance: Appearance | None = None
         self._frame = -1
         self._recovery_age = 0
         self._drift = 0
@@ -615,7 +490,7 @@ class TargetTracker:
                 where += " + detections"
         best: tuple[float, np.ndarray] | None = None
         for box in boxes:
-            inside = _clip_box(box, image.shape)
+            inside = clip_box(box, image.shape)
             area = (box[2] - box[0]) * (box[3] - box[1])
             if (inside[2] - inside[0]) * (inside[3] - inside[1]) < _MIN_INSIDE * area:
                 continue  # re-lock on whole views only (not on an object still entering)
@@ -645,7 +520,7 @@ class TargetTracker:
         """Start (or restart) the local tracker and, on a fresh lock, learn the appearance."""
         box = np.asarray(box, np.float32)
         if not relock or self._appearance is None:
-            self._appearance = _Appearance(image, box)
+            self._appearance = Appearance(image, box)
         if self.kalman is None:
             self.kalman = KalmanAssisted(
                 self._inner, model=self.model, min_score=self.min_score,

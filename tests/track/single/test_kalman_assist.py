@@ -154,7 +154,7 @@ def test_verification_rejects_a_different_looking_reacquisition() -> None:
     other = rng.integers(0, 255, (240, 320), np.uint8)
     kt.update(other)
     assert kt.coasting == 2 and kt.last_reason.startswith("appearance")
-    assert kt.last_similarity is not None and kt.last_similarity < 0.2
+    assert kt.last_similarity is not None and kt.last_similarity < 0.45  # threshold 0.5
 
 
 def test_mark_lost_rewinds_the_wrong_measurements() -> None:

@@ -81,8 +81,8 @@ from livetrack.errors import ConfigError, ModelError
 from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z
 from livetrack.track.single.base import SingleTracker, TrackResult
 
-__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "MAX_REWIND", "KalmanAssisted", "build_single_tracker",
-           "patch_similarity"]
+__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "MAX_REWIND", "Appearance", "KalmanAssisted",
+           "build_single_tracker", "clip_box"]
 
 #: supported motion models (a subset of :data:`livetrack.track.kalman.MOTION_MODELS`)
 ASSIST_MODELS = ("cv", "ca")
@@ -93,10 +93,14 @@ DEFAULT_PROCESS_NOISE: dict[str, tuple[float, float]] = {"cv": (0.01, 0.005), "c
 #: how many frames :meth:`KalmanAssisted.mark_lost` can rewind the filter
 MAX_REWIND = 8
 
-_KEY_SCORE = 0.9  # the key patch is refreshed while the score is >= this times its running mean
+_KEY_SCORE = 0.9  # the key patch is refreshed while the score is >= this times ...
+_KEY_MEMORY = 0.05  # ... a slow running mean of the accepted scores
 _KEY_CONTEXT = 1.0  # key patch = box grown by this many box sizes on each side
-_BLUR = 1.0  # Gaussian sigma (pixels) before comparing a candidate with the key patch
-_VERIFY_SIZE = 24  # patches are compared at about this many pixels on their longer side
+_HIST_BINS = 8  # per BGR channel
+_BLUR = 1.0  # Gaussian sigma (pixels) applied before every appearance comparison
+_TEMPLATE_MAX = 48  # stored template: longer side at most this many pixels
+_CORE = 0.7  # the search template is the central 70 % of the box (inside an ellipse)
+_PEAKS = 3  # candidates taken from each correlation map
 
 
 def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | None,
@@ -146,38 +150,153 @@ def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | 
     return built
 
 
-def _gray(image: np.ndarray) -> np.ndarray:
-    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+def clip_box(box: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``box`` (``xyxy``) clipped to an image of ``shape``, as float64."""
+    h, w = shape[:2]
+    return np.array([max(0.0, box[0]), max(0.0, box[1]), min(float(w), box[2]),
+                     min(float(h), box[3])], np.float64)
 
 
-def _crop(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-    """Gray crop of ``box`` (clipped to the image) after a Gaussian blur of ``_BLUR`` pixels,
-    or None when under 2x2 pixels.  The blur makes the correlation of two crops tolerant of
-    the sub-pixel misalignment of integer boxes on a moving target."""
+def _int_region(box: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    c = clip_box(box, shape)
+    return (int(np.floor(c[0])), int(np.floor(c[1])), int(np.ceil(c[2])), int(np.ceil(c[3])))
+
+
+def _ellipse_mask(w: int, h: int) -> np.ndarray:
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    u = (xx + 0.5) / w * 2.0 - 1.0
+    v = (yy + 0.5) / h * 2.0 - 1.0
+    return ((u * u + v * v) <= 1.0).astype(np.uint8) * 255
+
+
+def _bgr(image: np.ndarray) -> np.ndarray:
+    return image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+
+
+def _smooth(image: np.ndarray, region: tuple[int, int, int, int]) -> np.ndarray:
+    """BGR crop ``x1, y1, x2, y2`` of ``image`` after a Gaussian blur of ``_BLUR`` pixels.
+
+    The blur makes the correlation tolerant of the sub-pixel misalignment between integer
+    boxes and a moving target: on the synthetic scenes it raises the worst same-object
+    similarity from about 0.4 to 0.75 while different objects stay below 0.35.
+    """
+    x1, y1, x2, y2 = region
     h, w = image.shape[:2]
-    x1, y1 = max(0, int(np.floor(box[0]))), max(0, int(np.floor(box[1])))
-    x2, y2 = min(w, int(np.ceil(box[2]))), min(h, int(np.ceil(box[3])))
-    if x2 - x1 < 2 or y2 - y1 < 2:
-        return None
     m = int(np.ceil(3 * _BLUR))
     X1, Y1, X2, Y2 = max(0, x1 - m), max(0, y1 - m), min(w, x2 + m), min(h, y2 + m)
-    sub = cv2.GaussianBlur(_gray(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
+    sub = cv2.GaussianBlur(_bgr(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
     return sub[y1 - Y1:y2 - Y1, x1 - X1:x2 - X1]
 
 
-def patch_similarity(a: np.ndarray, b: np.ndarray) -> float:
-    """Zero-mean normalised cross-correlation of two gray patches, clipped to ``[0, 1]``.
+class Appearance:
+    """A target's stored appearance: a BGR template with an elliptic mask and a colour histogram.
 
-    ``b`` is resampled to ``a``'s size.  Flat patches (zero variance) give 0.
+    :meth:`similarity` is the geometric mean of the masked zero-mean normalised
+    cross-correlation with the template (Lewis, "Fast normalized cross-correlation",
+    Vision Interface 1995) and the Bhattacharyya coefficient of the masked colour histograms
+    (Comaniciu, Ramesh & Meer 2003), both after a 1-pixel Gaussian blur: the template
+    separates objects of different shape and texture, the histogram objects of different
+    colour, and the blur tolerates the sub-pixel misalignment of integer boxes.
+
+    Parameters
+    ----------
+    image : np.ndarray
+        Frame (BGR or gray uint8).
+    box : np.ndarray
+        ``xyxy`` box of the target in it (at least 3 x 3 pixels inside the image).
+
+    Raises
+    ------
+    ConfigError
+        When the box holds fewer than 3 x 3 pixels of the image.
     """
-    if a.shape != b.shape:
-        b = cv2.resize(b, (a.shape[1], a.shape[0]), interpolation=cv2.INTER_AREA)
-    a = a.astype(np.float32) - float(a.mean())
-    b = b.astype(np.float32) - float(b.mean())
-    den = float(np.sqrt(float((a * a).sum()) * float((b * b).sum())))
-    if den < 1e-6:
-        return 0.0
-    return float(np.clip(float((a * b).sum()) / den, 0.0, 1.0))
+
+    def __init__(self, image: np.ndarray, box: np.ndarray) -> None:
+        patch = self._patch(image, box)
+        if patch is None:
+            raise ConfigError(
+                f"Appearance: box {np.asarray(box).tolist()} holds under 3x3 pixels of the image; "
+                "give a larger box"
+            )
+        h, w = patch.shape[:2]
+        s = min(1.0, _TEMPLATE_MAX / max(h, w))
+        self.size = (max(3, round(w * s)), max(3, round(h * s)))
+        self.mask = _ellipse_mask(*self.size)
+        self.template = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        self.hist = self._hist(self.template)
+
+    @staticmethod
+    def _patch(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
+        """The BGR pixels inside ``box``, smoothed (see :func:`_smooth`)."""
+        x1, y1, x2, y2 = _int_region(box, image.shape)
+        if x2 - x1 < 3 or y2 - y1 < 3:
+            return None
+        return _smooth(image, (x1, y1, x2, y2))
+
+    def _hist(self, patch: np.ndarray) -> np.ndarray:
+        hist = cv2.calcHist([patch.astype(np.float32)], [0, 1, 2], self.mask,
+                            [_HIST_BINS] * 3, [0, 256] * 3)
+        return hist / max(float(hist.sum()), 1e-9)
+
+    def similarity(self, image: np.ndarray, box: np.ndarray) -> tuple[float, float, float]:
+        """``(score, ncc, bhattacharyya)`` of the image inside ``box`` against the model.
+
+        The part of ``box`` outside the image counts as a mismatch (the score is scaled by
+        the fraction of the box inside the image).
+        """
+        b = np.asarray(box, np.float64)
+        area = max((b[2] - b[0]) * (b[3] - b[1]), 1e-9)
+        c = clip_box(b, image.shape)
+        inside = max(0.0, (c[2] - c[0])) * max(0.0, (c[3] - c[1])) / area
+        patch = self._patch(image, b)
+        if patch is None or inside <= 0:
+            return 0.0, 0.0, 0.0
+        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        r = cv2.matchTemplate(patch, self.template, cv2.TM_CCOEFF_NORMED, mask=self.mask)
+        ncc = float(np.nan_to_num(r[0, 0], nan=0.0, posinf=0.0, neginf=0.0))
+        bc = 1.0 - cv2.compareHist(self._hist(patch), self.hist, cv2.HISTCMP_BHATTACHARYYA) ** 2
+        score = float(np.sqrt(max(ncc, 0.0) * max(bc, 0.0)) * min(1.0, inside))
+        return score, ncc, float(bc)
+
+    def blend(self, image: np.ndarray, box: np.ndarray, rate: float) -> None:
+        """Running-average update of the template and the histogram."""
+        patch = self._patch(image, box)
+        if patch is None or rate <= 0:
+            return
+        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
+        cv2.addWeighted(self.template, 1.0 - rate, patch, rate, 0.0, dst=self.template)
+        self.hist = (1.0 - rate) * self.hist + rate * self._hist(patch)
+
+    def search(self, image: np.ndarray, region: np.ndarray, size: tuple[float, float],
+               scale: float) -> list[np.ndarray]:
+        """Boxes of size ``size`` at the best correlation peaks of the core template in
+        ``region`` (``xyxy``), searched at ``scale`` times the image resolution."""
+        x1, y1, x2, y2 = _int_region(region, image.shape)
+        w, h = size
+        cw, ch = max(3, round(_CORE * w * scale)), max(3, round(_CORE * h * scale))
+        rw, rh = round((x2 - x1) * scale), round((y2 - y1) * scale)
+        if rw < cw + 1 or rh < ch + 1:
+            return []
+        sub = _smooth(image, (x1, y1, x2, y2))
+        if scale != 1.0:
+            sub = cv2.resize(sub, (rw, rh), interpolation=cv2.INTER_AREA)
+        tw, th = self.size
+        m0, m1 = round(tw * (1 - _CORE) / 2), round(th * (1 - _CORE) / 2)
+        core = self.template[m1:th - m1, m0:tw - m0]
+        core = cv2.resize(core, (cw, ch), interpolation=cv2.INTER_AREA)
+        resp = cv2.matchTemplate(sub.astype(np.float32), core, cv2.TM_CCOEFF_NORMED)
+        resp = np.nan_to_num(resp, nan=-1.0, posinf=-1.0, neginf=-1.0)
+        k = max(3, (min(cw, ch) // 2) | 1)
+        peak = (resp >= cv2.dilate(resp, np.ones((k, k), np.uint8))) & (resp > 0.2)
+        ys, xs = np.nonzero(peak)
+        if not len(ys):
+            return []
+        order = np.argsort(resp[ys, xs])[::-1][:_PEAKS]
+        cx = x1 + (xs[order] + cw / 2.0) / scale
+        cy = y1 + (ys[order] + ch / 2.0) / scale
+        return [np.array([x - w / 2, y - h / 2, x + w / 2, y + h / 2]) for x, y in zip(cx, cy,
+                                                                                   strict=True)]
+
 
 
 class KalmanAssisted(SingleTracker):
@@ -207,7 +326,7 @@ class KalmanAssisted(SingleTracker):
     verify : callable or None
         ``verify(image, box) -> float`` appearance similarity in ``[0, 1]`` that a
         re-acquired measurement (after coasting) must reach ``verify_threshold`` with;
-        ``None`` uses the normalised cross-correlation with the key patch, the target at
+        ``None`` uses the :class:`Appearance` similarity with the key patch, the target at
         the last confident frame.  A given ``verify`` must also pass for the key patch to be
         refreshed.
     verify_threshold : float
@@ -274,9 +393,9 @@ class KalmanAssisted(SingleTracker):
         self,
         tracker: SingleTracker | str = "dcf",
         model: str = "cv",
-        min_score: float = 0.1,
+        min_score: float = 0.0,
         relative_score: float = 0.35,
-        score_memory: float = 0.1,
+        score_memory: float = 0.3,
         gate: float | None = 13.8,
         verify: Callable[[np.ndarray, np.ndarray], float] | None = None,
         verify_threshold: float = 0.5,
@@ -337,8 +456,9 @@ class KalmanAssisted(SingleTracker):
         self.last_reason = ""
         self.last_similarity: float | None = None
         self._mean_score: float | None = None
+        self._key_mean: float | None = None
         self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=MAX_REWIND)
-        self._key: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # patch, box, gray
+        self._key: tuple[np.ndarray, np.ndarray, Appearance] | None = None  # patch, box, look
         self._shape: tuple[int, ...] = ()
 
     # ------------------------------------------------------------------ state
@@ -369,6 +489,7 @@ class KalmanAssisted(SingleTracker):
         self.last_reason = "initialised"
         self.last_similarity = None
         self._mean_score = None
+        self._key_mean = None
         self._history.clear()
         self._shape = image.shape
         self._store_key(image, box)
@@ -390,12 +511,14 @@ class KalmanAssisted(SingleTracker):
             box = np.asarray(r.box, np.float32).reshape(4)
             self.kf.update(np.array([0]), xyxy_to_z(box[None]))
             score = float(r.score)
-            # the key appearance follows the target while the score stays near its running
-            # mean (not while it sinks towards the loss threshold, e.g. into an occlusion)
-            confident = self._mean_score is None or score >= _KEY_SCORE * self._mean_score
+            # the key appearance follows the target while the score stays near its slow
+            # running mean (not while it sinks, e.g. into an occlusion)
+            confident = self._key_mean is None or score >= _KEY_SCORE * self._key_mean
             m = self.score_memory
             self._mean_score = score if self._mean_score is None else (
                 (1.0 - m) * self._mean_score + m * score)
+            self._key_mean = score if self._key_mean is None else (
+                (1.0 - _KEY_MEMORY) * self._key_mean + _KEY_MEMORY * score)
             self.coasting = 0
             if confident and (self.verify is None
                               or self._similarity(image, box) >= self.verify_threshold):
@@ -509,30 +632,22 @@ class KalmanAssisted(SingleTracker):
             return float(self.verify(image, box))
         if self._key is None:
             return 1.0
-        patch = _crop(image, box)
-        if patch is None:
-            return 0.0
-        return patch_similarity(self._key[2], patch)
+        return self._key[2].similarity(image, box)[0]
 
     def _store_key(self, image: np.ndarray, box: np.ndarray) -> None:
-        """Keep the target with its surroundings for relocation, and its gray core for verify."""
+        """Keep the target with its surroundings for relocation, and its appearance for
+        verifying re-acquisitions."""
         w, h = float(box[2] - box[0]), float(box[3] - box[1])
         grown = np.array([box[0] - _KEY_CONTEXT * w, box[1] - _KEY_CONTEXT * h,
                           box[2] + _KEY_CONTEXT * w, box[3] + _KEY_CONTEXT * h])
-        H, W = image.shape[:2]
-        x1, y1 = max(0, int(np.floor(grown[0]))), max(0, int(np.floor(grown[1])))
-        x2, y2 = min(W, int(np.ceil(grown[2]))), min(H, int(np.ceil(grown[3])))
-        core = _crop(image, box)
-        if x2 - x1 < 2 or y2 - y1 < 2 or core is None:
+        x1, y1, x2, y2 = _int_region(grown, image.shape)
+        bx1, by1, bx2, by2 = _int_region(box, image.shape)
+        if x2 - x1 < 2 or y2 - y1 < 2 or bx2 - bx1 < 3 or by2 - by1 < 3:
             return
-        s = _VERIFY_SIZE / max(core.shape)
-        if s < 1.0:
-            size = (max(2, round(core.shape[1] * s)), max(2, round(core.shape[0] * s)))
-            core = cv2.resize(core, size, interpolation=cv2.INTER_AREA)
         origin = np.array([x1, y1], np.float64)
         self._key = (image[y1:y2, x1:x2].copy(), np.concatenate([np.asarray(box[:2]) - origin,
                                                                  np.asarray(box[2:]) - origin]),
-                     core.copy())
+                     Appearance(image, np.asarray(box, np.float32)))
 
     def _should_relocate(self, r: TrackResult, pred: np.ndarray) -> bool:
         """Move the inner tracker when it has lost the target, has wandered more than half a

@@ -18,5 +18,11 @@ SINGLE_TRACKERS.add("csrt", f"{_S}.opencv:OpenCVCSRT", "OpenCV CSRT (peer)")
 SINGLE_TRACKERS.add("kcf", f"{_S}.opencv:OpenCVKCF", "OpenCV KCF (peer)")
 SINGLE_TRACKERS.add("mil", f"{_S}.opencv:OpenCVMIL", "OpenCV MIL (peer)")
 
+SINGLE_TRACKERS.add(
+    "kalman_dcf",
+    f"{_S}.kalman_assist:KalmanAssisted",
+    "dcf inside a Kalman predictor that rides through occlusions (tracker=NAME wraps another)",
+)
+
 #: what ``livetrack track`` uses without ``--tracker``
 DEFAULT_SINGLE_TRACKER = "dcf"

@@ -17,24 +17,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import sys
 from pathlib import Path
 
 from livetrack.apps.bench_mot import run_mot_bench
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- mot-speed-table:begin -->", "<!-- mot-speed-table:end -->"
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_tables import cpu_name, write_readme_section  # noqa: E402
 
 
 def markdown(rows: list[dict]) -> str:
@@ -83,14 +72,7 @@ def main() -> int:
     table = markdown(rows)
     print(table)
     if args.write_readme:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        if BEGIN not in text or END not in text:
-            print(f"README.md has no {BEGIN} ... {END} markers; table not written", file=sys.stderr)
-            return 1
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        readme.write_text(f"{head}{BEGIN}\n{table}{END}{tail}")
+        write_readme_section("mot-speed-table", table)
     return 0
 
 

@@ -19,8 +19,8 @@ import cv2
 from livetrack.apps.bench_motion import run_motion_bench
 from livetrack.cli import parse_size
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- speed-table:begin -->", "<!-- speed-table:end -->"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_tables import cpu_name, write_readme_section  # noqa: E402
 
 
 def main() -> int:
@@ -32,8 +32,6 @@ def main() -> int:
     args = ap.parse_args()
     sizes = [parse_size(s) for s in args.sizes.split(",")]
     tables = [run_motion_bench(size=s, frames=args.frames, repeats=args.repeats) for s in sizes]
-    from cdnet_table import cpu_name
-
     head = "| method | " + " | ".join(f"fps {w}x{h} | x MOG2" for w, h in sizes) + " |"
     lines = [
         f"{tables[0][0]['data'].split(' at ')[0]}, {args.frames} frames, median of {args.repeats} runs, "
@@ -50,11 +48,7 @@ def main() -> int:
     table = "\n".join(lines) + "\n"
     print(table)
     if args.write_readme:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        head_text, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        readme.write_text(f"{head_text}{BEGIN}\n{table}{END}{tail}")
+        write_readme_section("speed-table", table)
     return 0
 
 

@@ -15,7 +15,6 @@ skipped (with a note) when it is not built.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 from pathlib import Path
 
@@ -24,24 +23,13 @@ import cv2
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from peers.pybgs_peer import pybgs_python, run_pybgs_cdnet  # noqa: E402
+from readme_tables import cpu_name, write_readme_section  # noqa: E402
 
 from livetrack.eval.cdnet import CdnetResult, evaluate_sequence  # noqa: E402
 from livetrack.motion.registry import DEFAULT_MODEL, MODELS, build_model  # noqa: E402
 from livetrack.paths import shared_data_dir  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- cdnet-table:begin -->", "<!-- cdnet-table:end -->"
 PEERS = ("SuBSENSE", "PAWCS")
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def render(results: list[CdnetResult], seq: Path, notes: list[str]) -> str:
@@ -92,15 +80,7 @@ def main() -> int:
     table = render(results, args.seq, notes)
     print(table)
     if args.write_readme:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        if BEGIN not in text or END not in text:
-            print(f"{readme}: markers {BEGIN} / {END} not found", file=sys.stderr)
-            return 2
-        head, rest = text.split(BEGIN, 1)
-        _, tail = rest.split(END, 1)
-        readme.write_text(f"{head}{BEGIN}\n{table}{END}{tail}")
-        print(f"updated {readme}", file=sys.stderr)
+        write_readme_section("cdnet-table", table)
     return 0
 
 

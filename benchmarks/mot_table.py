@@ -21,8 +21,8 @@ from pathlib import Path
 from livetrack.apps.run import track_detections
 from livetrack.eval.mot import evaluate_mot15
 
-ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- mot-table:begin -->", "<!-- mot-table:end -->"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_tables import write_readme_section  # noqa: E402
 
 
 def main() -> int:
@@ -61,11 +61,7 @@ def main() -> int:
     table = "\n".join(lines) + "\n"
     print(table)
     if args.write_readme:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        h, rest = text.split(BEGIN, 1)
-        _, t = rest.split(END, 1)
-        readme.write_text(f"{h}{BEGIN}\n{table}{END}{t}")
+        write_readme_section("mot-table", table)
     return 0
 
 

@@ -18,7 +18,6 @@ are over 100 sequences, ours over four.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 from pathlib import Path
 from typing import Any
@@ -29,8 +28,10 @@ from livetrack.apps.bench_sot import format_table, run_sot_bench
 from livetrack.eval.sot import load_otb_peer_scores
 from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from readme_tables import cpu_name, write_readme_section  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = "<!-- sot-table:begin -->", "<!-- sot-table:end -->"
 #: published OTB codes of the classical originals, with what they are
 PUBLISHED = {
     "TM": "template matching (NCC)",
@@ -42,16 +43,6 @@ PUBLISHED = {
     "TLD": "tracking-learning-detection (Kalal et al. 2012)",
     "STRUCK": "structured output SVM (Hare et al. 2011)",
 }
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def render(rows: list[dict[str, Any]], published: dict[str, Any]) -> str:
@@ -93,15 +84,6 @@ def render(rows: list[dict[str, Any]], published: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def write_readme(table: str, readme: Path) -> None:
-    text = readme.read_text()
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"{readme}: markers {BEGIN} / {END} not found; add them where the table goes")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{BEGIN}\n{table}\n{END}{tail}")
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write-readme", action="store_true", help="replace the table in README.md")
@@ -123,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     table = render(rows, published)
     print(table)
     if args.write_readme:
-        write_readme(table, args.readme)
+        write_readme_section("sot-table", table, args.readme)
         print(f"wrote {args.readme}", file=sys.stderr)
     return 0
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from livetrack.errors import ConfigError
-from livetrack.motion.base import FOREGROUND
+from livetrack.eval.synthetic import pixel_precision_recall
 from livetrack.motion.illumination import IlluminationCompensation, estimate_gain
 from livetrack.motion.registry import build_model
 from livetrack.motion.running_gaussian import RunningGaussian
@@ -31,14 +31,7 @@ def _frames(illumination: str, gain: float) -> tuple:
 
 
 def _precision_recall(model, frames, start: int = CHANGE - 10):
-    tp = fp = fn = 0
-    for i, (image, truth) in enumerate(frames):
-        fg = model.apply(image) == FOREGROUND
-        if i >= start:
-            tp += np.count_nonzero(fg & truth.mask)
-            fp += np.count_nonzero(fg & ~truth.mask)
-            fn += np.count_nonzero(~fg & truth.mask)
-    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+    return pixel_precision_recall(model, frames, start)
 
 
 def test_estimate_gain_is_the_median_ratio_and_ignores_outliers():

@@ -6,23 +6,13 @@ import numpy as np
 import pytest
 
 from livetrack.errors import ConfigError, ModelError
+from livetrack.eval.synthetic import pixel_precision_recall
 from livetrack.motion.base import FOREGROUND
 from livetrack.motion.kde import KernelDensity
 from livetrack.motion.registry import MODELS
 from livetrack.synth import SyntheticScene
 
-
-def _precision_recall(model, scene: SyntheticScene, start: int) -> tuple[float, float]:
-    """Pooled pixel precision and recall of ``mask == 255`` against ``truth.mask`` from ``start``."""
-    tp = fp = fn = 0
-    for i in range(len(scene)):
-        image, truth = scene.render(i)
-        fg = model.apply(image) == FOREGROUND
-        if i >= start:
-            tp += np.count_nonzero(fg & truth.mask)
-            fp += np.count_nonzero(fg & ~truth.mask)
-            fn += np.count_nonzero(~fg & truth.mask)
-    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+_precision_recall = pixel_precision_recall
 
 
 def _stopping_object(model: KernelDensity, n: int = 120, start: int = 10) -> list[float]:

@@ -6,22 +6,13 @@ import numpy as np
 import pytest
 
 from livetrack.errors import ConfigError, ModelError
+from livetrack.eval.synthetic import pixel_precision_recall
 from livetrack.motion.base import FOREGROUND
 from livetrack.motion.registry import MODELS
 from livetrack.motion.running_gaussian import RunningGaussian, confidence_map, ramp_confidence
 from livetrack.synth import SyntheticScene
 
-
-def _precision_recall(model, scene: SyntheticScene, start: int, stop: int | None = None):
-    tp = fp = fn = 0
-    for i in range(len(scene) if stop is None else stop):
-        image, truth = scene.render(i)
-        fg = model.apply(image) == FOREGROUND
-        if i >= start:
-            tp += np.count_nonzero(fg & truth.mask)
-            fp += np.count_nonzero(fg & ~truth.mask)
-            fn += np.count_nonzero(~fg & truth.mask)
-    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+_precision_recall = pixel_precision_recall
 
 
 # -- the confidence ramp, hand-computed ------------------------------------------

@@ -6,22 +6,13 @@ import numpy as np
 import pytest
 
 from livetrack.errors import ConfigError, ModelError
+from livetrack.eval.synthetic import pixel_precision_recall
 from livetrack.motion.base import FOREGROUND
 from livetrack.motion.registry import MODELS
 from livetrack.motion.temporal_median import ApproximateMedian
 from livetrack.synth import SyntheticScene
 
-
-def _precision_recall(model, scene: SyntheticScene, start: int):
-    tp = fp = fn = 0
-    for i in range(len(scene)):
-        image, truth = scene.render(i)
-        fg = model.apply(image) == FOREGROUND
-        if i >= start:
-            tp += np.count_nonzero(fg & truth.mask)
-            fp += np.count_nonzero(fg & ~truth.mask)
-            fn += np.count_nonzero(~fg & truth.mask)
-    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+_precision_recall = pixel_precision_recall
 
 
 def test_background_moves_one_step_per_frame():

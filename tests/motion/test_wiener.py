@@ -7,23 +7,14 @@ import pytest
 from scipy.linalg import solve_toeplitz
 
 from livetrack.errors import ConfigError, ModelError
+from livetrack.eval.synthetic import pixel_precision_recall
 from livetrack.motion.base import FOREGROUND
 from livetrack.motion.registry import MODELS
 from livetrack.motion.temporal_median import ApproximateMedian
 from livetrack.motion.wiener import WienerPredictor, autocorrelation, levinson_durbin
 from livetrack.synth import SyntheticScene
 
-
-def _precision_recall(model, scene: SyntheticScene, start: int):
-    tp = fp = fn = 0
-    for i in range(len(scene)):
-        image, truth = scene.render(i)
-        fg = model.apply(image) == FOREGROUND
-        if i >= start:
-            tp += np.count_nonzero(fg & truth.mask)
-            fp += np.count_nonzero(fg & ~truth.mask)
-            fn += np.count_nonzero(~fg & truth.mask)
-    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
+_precision_recall = pixel_precision_recall
 
 
 def test_autocorrelation_matches_the_definition():

@@ -1,4 +1,7 @@
-"""Score multi-object tracking on a synthetic scene against its exact ground truth.
+"""Score background models and trackers on synthetic scenes against their exact ground truth.
+
+:func:`pixel_precision_recall` pools a background model's pixel counts over a
+scene; :class:`TruthScore` scores multi-object tracks.
 
 Per frame, reported tracks are matched to the scene's truth boxes by optimal
 IoU >= 0.5 assignment (scipy ``linear_sum_assignment``); an identity switch is
@@ -8,11 +11,59 @@ matches (the CLEAR-MOT definition, Bernardin & Stiefelhagen 2008).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from livetrack.motion.base import FOREGROUND, BackgroundModel
 from livetrack.track.assignment import iou_matrix
 from livetrack.types import Event, Track
+
+
+def pixel_precision_recall(
+    model: BackgroundModel,
+    frames: Any,
+    start: int = 0,
+    stop: int | None = None,
+) -> tuple[float, float]:
+    """Pooled pixel precision and recall of ``mask == 255`` against the truth masks.
+
+    Parameters
+    ----------
+    model : BackgroundModel
+        A fresh model; it sees every frame from the first.
+    frames : SyntheticScene or iterable of (image, truth)
+        A scene (rendered frame by frame) or pairs whose ``truth`` is a boolean
+        mask or has a ``.mask`` attribute.
+    start : int
+        First frame index that is counted (earlier frames only train the model).
+    stop : int, optional
+        Stop before this frame index.
+
+    Returns
+    -------
+    precision, recall : float
+    """
+    if hasattr(frames, "render"):
+        scene = frames
+        n = len(scene) if stop is None else min(stop, len(scene))
+        pairs: Iterable[tuple[np.ndarray, Any]] = (scene.render(i) for i in range(n))
+    else:
+        pairs = frames
+    tp = fp = fn = 0
+    for i, (image, truth) in enumerate(pairs):
+        if stop is not None and i >= stop:
+            break
+        fg = model.apply(image) == FOREGROUND
+        if i < start:
+            continue
+        mask = getattr(truth, "mask", truth)
+        tp += int(np.count_nonzero(fg & mask))
+        fp += int(np.count_nonzero(fg & ~mask))
+        fn += int(np.count_nonzero(~fg & mask))
+    return tp / max(tp + fp, 1), tp / max(tp + fn, 1)
 
 
 class TruthScore:

@@ -33,3 +33,16 @@ def test_detections_length_mismatch():
 def test_frame_size():
     f = Frame(np.zeros((24, 32, 3), np.uint8), 3, 0.12)
     assert f.size == (32, 24)
+
+
+def test_detections_keypoints_follow_indexing_and_concatenation():
+    kp = np.arange(2 * 5 * 2, dtype=np.float32).reshape(2, 5, 2)
+    d = Detections(np.array([[0, 0, 10, 10], [5, 5, 20, 20]]), keypoints=kp)
+    assert d[1].keypoints.shape == (1, 5, 2)
+    np.testing.assert_array_equal(d[1].keypoints[0], kp[1])
+    both = Detections.concatenate([d, d[0]])
+    assert both.keypoints.shape == (3, 5, 2)
+    mixed = Detections.concatenate([d, Detections(np.array([[1, 1, 2, 2]]))])
+    assert mixed.keypoints is None
+    with pytest.raises(ValueError, match="keypoints"):
+        Detections(np.array([[0, 0, 1, 1]]), keypoints=np.zeros((2, 5, 2)))

@@ -51,6 +51,9 @@ class Detections:
         ``(N,)`` int32 class index (0 for generic moving objects).
     mask : np.ndarray or None
         Optional ``(N, H, W)`` bool masks, one per detection.
+    keypoints : np.ndarray or None
+        Optional ``(N, K, 2)`` float32 landmark points in pixels (a face
+        detector's eyes, nose and mouth corners, say).
 
     Examples
     --------
@@ -63,6 +66,7 @@ class Detections:
     score: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
     class_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
     mask: np.ndarray | None = None
+    keypoints: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.xyxy = np.asarray(self.xyxy, dtype=np.float32).reshape(-1, 4)
@@ -79,6 +83,12 @@ class Detections:
             )
         if self.mask is not None and len(self.mask) != n:
             raise ValueError(f"Detections: {n} boxes but {len(self.mask)} masks")
+        if self.keypoints is not None:
+            self.keypoints = np.asarray(self.keypoints, np.float32)
+            if self.keypoints.ndim != 3 or len(self.keypoints) != n or self.keypoints.shape[2] != 2:
+                raise ValueError(
+                    f"Detections: {n} boxes need (N, K, 2) keypoints, got {self.keypoints.shape}"
+                )
 
     @classmethod
     def empty(cls) -> Detections:
@@ -96,6 +106,7 @@ class Detections:
             self.score[index],
             self.class_id[index],
             None if self.mask is None else self.mask[index],
+            None if self.keypoints is None else self.keypoints[index],
         )
 
     @property
@@ -113,18 +124,28 @@ class Detections:
 
     @staticmethod
     def concatenate(parts: list[Detections]) -> Detections:
-        """Join several detection sets into one (masks are dropped unless all have them)."""
+        """Join several detection sets into one.
+
+        Masks and keypoints are kept only when every part has them (and, for
+        keypoints, the same number per detection).
+        """
         parts = [p for p in parts if len(p)]
         if not parts:
             return Detections.empty()
         masks = None
         if all(p.mask is not None for p in parts):
             masks = np.concatenate([p.mask for p in parts])
+        keypoints = None
+        if all(p.keypoints is not None for p in parts) and (
+            len({p.keypoints.shape[1] for p in parts}) == 1
+        ):
+            keypoints = np.concatenate([p.keypoints for p in parts])
         return Detections(
             np.concatenate([p.xyxy for p in parts]),
             np.concatenate([p.score for p in parts]),
             np.concatenate([p.class_id for p in parts]),
             masks,
+            keypoints,
         )
 
 

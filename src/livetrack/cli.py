@@ -239,6 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
     e = esub.add_parser("sot", help="one-pass single-object evaluation (OTB / VOT layouts)")
     _lazy(e, "livetrack.apps.eval_sot")
 
+    p = sub.add_parser("liveness", help="face liveness: gather crops, train, evaluate, run live")
+    lsub = p.add_subparsers(dest="step", required=True, metavar="STEP")
+    for step, text in (("gather", "write face crops of a video to DIR/real or DIR/fake"),
+                       ("train", "train a texture (LBP + SVM) or CNN liveness model"),
+                       ("eval", "accuracy, APCER, BPCER, ACER of a model on labelled crops"),
+                       ("run", "label every tracked face of a video or camera real / fake")):
+        _lazy(lsub.add_parser(step, help=text), "livetrack.apps.liveness", prefix=f"{step}_")
+
     p = sub.add_parser("bench", help="speed benchmarks")
     bsub = p.add_subparsers(dest="suite", required=True, metavar="SUITE")
     b = bsub.add_parser("motion", help="fps of every background model on the same frames, one core")

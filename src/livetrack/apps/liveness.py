@@ -1,0 +1,413 @@
+"""``livetrack liveness gather|train|eval|run``: the face-liveness workflow of the seed thesis.
+
+- ``gather VIDEO --out DIR --label real|fake``: the largest face of every
+  ``--skip``-th frame written as a PNG under ``DIR/<label>/``.
+- ``train DATA_DIR --model texture|cnn --out MODEL``: a held-out split (75/25
+  by default, or ``--val-dir``), a classification report, the model folder
+  (``model.json`` with the label map and preprocessing, plus ``svm.joblib`` or
+  ``net.onnx``), and for the CNN ``history.png`` with its loss / accuracy curves.
+- ``eval DATA_DIR --model MODEL [--json]``: accuracy, APCER, BPCER, ACER and
+  the confusion matrix on every crop of ``DATA_DIR``.
+- ``run SOURCE --model MODEL [--out DIR]``: faces tracked, label and score drawn
+  on each, per-track decisions fused with motion cues, ``spoof_detected``
+  events written to ``events.jsonl``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from livetrack.errors import ConfigError
+
+LABEL_COLOURS = {"real": (60, 200, 60), "fake": (40, 40, 230), "unknown": (190, 190, 190)}
+
+
+# --------------------------------------------------------------------------- face detector options
+
+
+def add_face_options(p: argparse.ArgumentParser) -> None:
+    """``--face-detector``, ``--face-model`` and ``--confidence``."""
+    p.add_argument("--face-detector", default="auto", choices=("auto", "yunet", "haar"),
+                   help="auto: YuNet when a model file is found, else OpenCV's Haar cascade")
+    p.add_argument("--face-model", metavar="ONNX",
+                   help="YuNet model file (default: $LIVETRACK_FACE_MODEL or the shared data's)")
+    p.add_argument("--confidence", type=float, default=0.6,
+                   help="minimum face-detector score (default: 0.6)")
+
+
+def face_detector_from(args: argparse.Namespace):
+    from livetrack.detect.faces import build_face_detector
+
+    name = getattr(args, "face_detector", "auto")
+    model = getattr(args, "face_model", None)
+    if model and name == "auto":
+        name = "yunet"
+    return build_face_detector(name, model_path=model)
+
+
+# --------------------------------------------------------------------------- gather
+
+
+def add_gather_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("source", metavar="VIDEO", help="video file, image folder, camera index or URL")
+    p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (crops go to DIR/LABEL/)")
+    p.add_argument("--label", required=True, choices=("real", "fake"), help="class of the faces")
+    p.add_argument("--skip", type=int, default=1, help="examine one frame in N (default: 1)")
+    p.add_argument("--start", type=int, default=0, help="first frame to examine (0-based)")
+    p.add_argument("--end", type=int, help="stop before this frame (0-based)")
+    p.add_argument("--margin", type=float, default=0.0,
+                   help="enlarge each face box by this fraction per side (default: 0)")
+    p.add_argument("--max-crops", type=int, help="stop after writing N crops")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_face_options(p)
+
+
+def gather_command(args: argparse.Namespace) -> int:
+    from livetrack.apps.progress import frame_bar
+    from livetrack.liveness.gather import gather_faces
+
+    detector = face_detector_from(args)
+    with frame_bar(None, f"gather {args.label}", enabled=not args.quiet) as bar:
+        def tick(index: int, written: int) -> None:
+            bar.update(1)
+            bar.set_postfix(crops=written, refresh=False)
+
+        s = gather_faces(args.source, args.out, args.label, skip=args.skip,
+                         confidence=args.confidence, detector=detector, start=args.start,
+                         end=args.end, margin=args.margin, max_crops=args.max_crops, on_frame=tick)
+    print(f"{s.written} {s.label} face crops written to {s.folder} "
+          f"({s.examined} of {s.frames} frames examined, face detector {detector.name})")
+    if s.error:
+        print(f"livetrack: warning: {s.error}", file=sys.stderr)
+    return 0
+
+
+# --------------------------------------------------------------------------- train
+
+
+@dataclass
+class TrainSummary:
+    """What ``livetrack liveness train`` produced."""
+
+    kind: str
+    model: str
+    n_train: int
+    n_val: int
+    seconds: float
+    validation: dict[str, Any]
+    report: str
+    plot: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def train_model(
+    data_dir: str | Path,
+    kind: str,
+    out: str | Path,
+    *,
+    val_dir: str | Path | None = None,
+    val_fraction: float = 0.25,
+    seed: int = 0,
+    epochs: int | None = None,
+    size: int | None = None,
+    progress: bool = False,
+) -> TrainSummary:
+    """Train a liveness model on ``data_dir/{real,fake}`` and save it to ``out``.
+
+    Parameters
+    ----------
+    data_dir : str or Path
+        Training crops (``real/`` and ``fake/``).
+    kind : str
+        ``"texture"`` (LBP + SVM) or ``"cnn"`` (needs the ``[train]`` extra).
+    out : str or Path
+        Model folder to write (replaced if it is a model folder already).
+    val_dir : str or Path, optional
+        Held-out crops; without it a stratified ``val_fraction`` of ``data_dir``
+        is held out (seeded by ``seed``).
+    epochs, size : int, optional
+        CNN training length and input size (defaults of :func:`train_cnn`).
+    progress : bool
+        Show a progress bar (CNN epochs).
+    """
+    from livetrack.eval.liveness import liveness_scores
+    from livetrack.liveness.dataset import load_crops, stratified_split
+
+    if kind not in ("texture", "cnn"):
+        raise ConfigError(f"--model {kind!r}: choose texture or cnn")
+    data = load_crops(data_dir)
+    if val_dir is not None:
+        train, val = data, load_crops(val_dir)
+        split = {"val_dir": str(val_dir)}
+    else:
+        tr, va = stratified_split(data.labels, val_fraction, seed)
+        train, val = data.subset(tr), data.subset(va)
+        split = {"val_fraction": val_fraction, "seed": seed}
+    t0 = time.perf_counter()
+    plot = None
+    extra: dict[str, Any] = {}
+    if kind == "texture":
+        from livetrack.liveness.texture import train_texture
+
+        model = train_texture(train.images, train.labels, seed=seed)
+    else:
+        from livetrack.liveness.net import plot_history, train_cnn
+
+        options: dict[str, Any] = {"seed": seed}
+        if epochs is not None:
+            options["epochs"] = epochs
+        if size is not None:
+            options["size"] = size
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=options.get("epochs"), desc="train cnn", unit="epoch", leave=False)
+
+        def tick(epoch: int, metrics: dict) -> None:
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix({k: f"{v:.3f}" for k, v in metrics.items()
+                                 if isinstance(v, float)}, refresh=False)
+
+        try:
+            model, history = train_cnn(train.images, train.labels, val_images=val.images,
+                                       val_labels=val.labels, progress=tick, **options)
+        finally:
+            if bar is not None:
+                bar.close()
+        extra["history"] = asdict(history)
+    seconds = time.perf_counter() - t0
+    scores = liveness_scores(val.labels, model.predict_real(val.images))
+    model.meta.update({
+        "trained_on": str(data_dir), "n_train": len(train), "n_val": len(val), "split": split,
+        "validation": scores.as_dict(), "train_seconds": round(seconds, 2),
+    })
+    folder = model.save(out)
+    if kind == "cnn":
+        plot = str(plot_history(history, folder / "history.png"))
+    return TrainSummary(kind, str(folder), len(train), len(val), seconds, scores.as_dict(),
+                        scores.report(), plot, extra)
+
+
+def add_train_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and fake/ face crops")
+    p.add_argument("--model", required=True, choices=("texture", "cnn"),
+                   help="texture: LBP + SVM; cnn: small CNN (pip install 'livetrack[train]')")
+    p.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
+    p.add_argument("--val-dir", metavar="DIR", help="held-out crops (default: a split of DATA_DIR)")
+    p.add_argument("--val-fraction", type=float, default=0.25,
+                   help="share held out when no --val-dir is given (default: 0.25)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the split and the training")
+    p.add_argument("--epochs", type=int, help="CNN epochs")
+    p.add_argument("--size", type=int, choices=(32, 64), help="CNN input size")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def train_command(args: argparse.Namespace) -> int:
+    s = train_model(args.data_dir, args.model, args.out, val_dir=args.val_dir,
+                    val_fraction=args.val_fraction, seed=args.seed, epochs=args.epochs,
+                    size=args.size, progress=not args.quiet and not args.json)
+    if args.json:
+        out = asdict(s)
+        out.pop("report")
+        print(json.dumps(out))
+        return 0
+    print(f"trained {s.kind} model on {s.n_train} crops in {s.seconds:.1f} s; "
+          f"held out {s.n_val}:")
+    print(s.report)
+    print(f"model: {s.model}")
+    if s.plot:
+        print(f"training curves: {s.plot}")
+    return 0
+
+
+# --------------------------------------------------------------------------- eval
+
+
+def evaluate_model(data_dir: str | Path, model_path: str | Path, threshold: float = 0.5):
+    """Score every crop of ``data_dir`` with the model at ``model_path``."""
+    from livetrack.eval.liveness import liveness_scores
+    from livetrack.liveness.dataset import load_crops
+    from livetrack.liveness.model import load_model
+
+    model = load_model(model_path)
+    data = load_crops(data_dir, require_both=False)
+    return liveness_scores(data.labels, model.predict_real(data.images), threshold)
+
+
+def add_eval_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and/or fake/ face crops")
+    p.add_argument("--model", required=True, metavar="MODEL", help="model folder from `train`")
+    p.add_argument("--threshold", type=float, default=0.5, help="P(real) threshold (default: 0.5)")
+    p.add_argument("--json", action="store_true",
+                   help="one JSON object: accuracy, apcer, bpcer, acer, n_real, n_fake, confusion")
+
+
+def eval_command(args: argparse.Namespace) -> int:
+    s = evaluate_model(args.data_dir, args.model, args.threshold)
+    if args.json:
+        print(json.dumps(s.as_dict()))
+    else:
+        print(s.report())
+    return 0
+
+
+# --------------------------------------------------------------------------- run
+
+
+@dataclass
+class RunSummary:
+    """What ``livetrack liveness run`` produced."""
+
+    source: str
+    frames: int
+    verdict: str
+    tracks: list[dict[str, Any]]
+    events: int
+    fps: float
+    video: str | None
+    event_log: str | None
+    error: str | None = None
+
+
+def draw_faces(image: np.ndarray, faces) -> np.ndarray:
+    """Each face's box coloured by its decision, with id, label and fused score."""
+    out = image.copy()
+    for f in faces:
+        colour = LABEL_COLOURS.get(f.decision.label, LABEL_COLOURS["unknown"])
+        x1, y1, x2, y2 = (int(round(v)) for v in f.xyxy)
+        cv2.rectangle(out, (x1, y1), (x2, y2), colour, 2)
+        text = f"#{f.track_id} {f.decision.label} {f.decision.score:.2f}"
+        (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
+        ty = max(y1 - 4, th + 4)
+        cv2.rectangle(out, (x1, ty - th - 4), (x1 + tw + 4, ty + 2), colour, -1)
+        cv2.putText(out, text, (x1 + 2, ty - 2), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1,
+                    cv2.LINE_AA)
+    return out
+
+
+def run_liveness(
+    source: str,
+    model_path: str | Path | None,
+    out: str | Path | None = None,
+    *,
+    face_detector=None,
+    face_mesh: str | Path | None | bool = None,
+    confidence: float = 0.6,
+    window: int = 45,
+    min_frames: int = 10,
+    max_frames: int | None = None,
+    save_video: bool = True,
+    progress: bool = False,
+) -> RunSummary:
+    """Run the liveness monitor over ``source`` (see :class:`LivenessMonitor`).
+
+    ``face_mesh``: a Face Mesh model path, ``None`` for the default one when it
+    is found (blinks are skipped when it is not), or ``False`` to skip blinks.
+    """
+    from livetrack.apps.progress import frame_bar
+    from livetrack.detect.faces import build_face_detector
+    from livetrack.io.events import EventLog
+    from livetrack.io.sinks import VideoSink, ensure_dir
+    from livetrack.io.sources import open_source
+    from livetrack.liveness.detector import LivenessMonitor
+    from livetrack.liveness.model import load_model
+
+    classifier = load_model(model_path) if model_path is not None else None
+    mesh = None
+    if face_mesh is not False:
+        from livetrack.liveness.landmarks import FaceMesh, default_face_mesh_path
+
+        path = face_mesh if face_mesh is not None else default_face_mesh_path()
+        if path is not None:
+            mesh = FaceMesh(path)
+    detector = face_detector or build_face_detector("auto")
+    video = log = None
+    frames = 0
+    t_proc = 0.0
+    error = None
+    with open_source(source) as src:
+        monitor = LivenessMonitor(classifier, detector, face_mesh=mesh, window=window,
+                                  fps=src.fps, min_frames=min_frames, confidence=confidence)
+        if out is not None:
+            folder = ensure_dir(out)
+            log = EventLog(folder / "events.jsonl")
+            if save_video:
+                video = VideoSink(folder / "liveness.mp4", fps=src.fps)
+        try:
+            with frame_bar(src.frame_count, "liveness", enabled=progress) as bar:
+                for frame in src:
+                    if max_frames is not None and frames >= max_frames:
+                        break
+                    t0 = time.perf_counter()
+                    faces, events = monitor.process(frame.image, frame.index, frame.timestamp)
+                    t_proc += time.perf_counter() - t0
+                    frames += 1
+                    if log is not None:
+                        log.log(events)
+                    if video is not None:
+                        video.write(draw_faces(frame.image, faces))
+                    bar.update(1)
+        finally:
+            if video is not None:
+                video.close()
+            if log is not None:
+                log.close()
+        error = src.error
+    tracks = [asdict(t) for t in monitor.tracks()]
+    return RunSummary(str(source), frames, monitor.verdict(), tracks,
+                      0 if log is None else log.count, frames / t_proc if t_proc else 0.0,
+                      str(video.path) if video is not None and video.frames else None,
+                      str(log.path) if log is not None else None, error)
+
+
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("source", metavar="SOURCE", help="video file, image folder, camera index or URL")
+    p.add_argument("--model", required=True, metavar="MODEL",
+                   help="model folder from `train`, or 'none' for motion cues only")
+    p.add_argument("--out", metavar="DIR", help="write liveness.mp4 and events.jsonl here")
+    p.add_argument("--face-mesh", metavar="TFLITE",
+                   help="Face Mesh model for blinks (default: $LIVETRACK_FACE_MESH or the shared data's)")
+    p.add_argument("--no-blinks", action="store_true", help="skip the blink cue (no Face Mesh)")
+    p.add_argument("--window", type=int, default=45, help="frames per decision (default: 45)")
+    p.add_argument("--min-frames", type=int, default=10,
+                   help="frames before a track is judged (default: 10)")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--no-video", action="store_true", help="events only")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_face_options(p)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    model = None if str(args.model).lower() == "none" else args.model
+    s = run_liveness(args.source, model, args.out, face_detector=face_detector_from(args),
+                     face_mesh=False if args.no_blinks else args.face_mesh,
+                     confidence=args.confidence, window=args.window, min_frames=args.min_frames,
+                     max_frames=args.max_frames, save_video=not args.no_video,
+                     progress=not args.quiet and not args.json)
+    if args.json:
+        print(json.dumps(asdict(s)))
+        return 0
+    print(f"{s.frames} frames at {s.fps:.1f} fps: verdict {s.verdict.upper()}")
+    for t in s.tracks:
+        print(f"  face #{t['track_id']}: frames {t['first_frame']}-{t['last_frame']} "
+              f"({t['frames']} seen) -> {t['label']} (mean fused P(real) {t['mean_score']:.2f})")
+    if s.video:
+        print(f"annotated video: {s.video}")
+    if s.event_log:
+        print(f"events ({s.events}): {s.event_log}")
+    if s.error:
+        print(f"livetrack: warning: {s.error}", file=sys.stderr)
+    return 0

@@ -1,0 +1,216 @@
+"""Live face liveness: faces detected, tracked, classified and judged per track.
+
+Each frame: the face detector (:mod:`livetrack.detect.faces`) finds faces, the
+project's multi-object tracker (:class:`livetrack.track.multi.MultiTracker`)
+gives each face a stable id, the liveness classifier scores the face crop
+(P(real)), and the track's motion cues (:mod:`livetrack.liveness.cues`:
+optical-flow planarity, frame-to-frame variation, blinks from Face Mesh eye
+landmarks) accumulate over a window.  The per-track decision fuses the
+window's classifier scores with the cues (:func:`livetrack.liveness.cues.fuse`),
+so one bad frame does not flip the label.  A track whose decision turns to
+"fake" emits a ``spoof_detected`` event; one turning to "real" emits
+``liveness_confirmed``.
+
+The whole-source verdict (:meth:`LivenessMonitor.verdict`) is "fake" when any
+face track that lasted ``min_frames`` frames was judged fake in most of its
+decided frames: a spoof was presented, even if a real person was in view too.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import cv2
+import numpy as np
+
+from livetrack.detect.faces import FaceDetector, crop_face
+from livetrack.liveness.cues import FusionParams, LivenessDecision, TrackCues, fuse
+from livetrack.liveness.model import LivenessClassifier
+from livetrack.types import Detections, Event
+
+#: MultiTracker settings for face boxes: every detection already passed the
+#: face detector's confidence, faces move little between frames, and a face
+#: that is not detected is not reported (no coasting box to classify).
+FACE_TRACKER_PARAMS: dict[str, Any] = {
+    "score_threshold": 0.0,
+    "high_score": 0.0,
+    "new_track_score": 0.0,
+    "min_hits": 2,
+    "max_misses": 15,
+    "report_coasting": 0,
+    "output_box": "detection",
+}
+
+
+@dataclass
+class FaceLiveness:
+    """One tracked face in one frame."""
+
+    track_id: int
+    xyxy: np.ndarray
+    p_real: float
+    decision: LivenessDecision
+    frames: int
+
+
+@dataclass
+class _FaceTrack:
+    cues: TrackCues
+    scores: deque[float]
+    first_frame: int
+    last_frame: int = -1
+    frames: int = 0
+    label: str = "unknown"
+    votes: dict[str, int] = field(default_factory=lambda: {"real": 0, "fake": 0, "unknown": 0})
+    fused: list[float] = field(default_factory=list)
+
+
+@dataclass
+class TrackVerdict:
+    """A face track's life summary."""
+
+    track_id: int
+    first_frame: int
+    last_frame: int
+    frames: int
+    label: str
+    votes: dict[str, int]
+    mean_score: float
+
+
+class LivenessMonitor:
+    """Detect, track and judge every face of a stream, one frame at a time.
+
+    Parameters
+    ----------
+    classifier : LivenessClassifier or None
+        Scores each face crop; ``None`` uses the motion cues alone.
+    face_detector : FaceDetector
+        Finds the faces.
+    face_mesh : object, optional
+        A :class:`livetrack.liveness.landmarks.FaceMesh`; when given, the eye
+        aspect ratio of each face feeds the blink cue.
+    window : int
+        Frames of classifier scores and cues a decision looks at.
+    fps : float
+        Frame rate of the source (the blink detector's time scale).
+    min_frames : int
+        A track needs this many frames before its decision is final, and
+        before it counts in :meth:`verdict`.
+    fusion : FusionParams, optional
+        Weights and thresholds of the decision.
+    confidence : float
+        Minimum face-detector score.
+    tracker_params : dict, optional
+        Overrides of :data:`FACE_TRACKER_PARAMS`.
+    """
+
+    def __init__(
+        self,
+        classifier: LivenessClassifier | None,
+        face_detector: FaceDetector,
+        *,
+        face_mesh: Any | None = None,
+        window: int = 45,
+        fps: float = 15.0,
+        min_frames: int = 10,
+        fusion: FusionParams | None = None,
+        confidence: float = 0.6,
+        tracker_params: dict[str, Any] | None = None,
+    ) -> None:
+        from livetrack.track.registry import TRACKERS
+
+        self.classifier = classifier
+        self.face_detector = face_detector
+        self.face_mesh = face_mesh
+        self.window = int(window)
+        self.fps = float(fps) if fps and fps > 0 else 15.0
+        self.min_frames = int(min_frames)
+        self.fusion = fusion or FusionParams()
+        self.confidence = float(confidence)
+        self._tracker = TRACKERS.build("kalman", **{**FACE_TRACKER_PARAMS, **(tracker_params or {})})
+        self._tracks: dict[int, _FaceTrack] = {}
+        self.frames = 0
+
+    def process(self, image: np.ndarray, index: int, timestamp: float = 0.0
+                ) -> tuple[list[FaceLiveness], list[Event]]:
+        """Judge the faces of one BGR frame.
+
+        Returns
+        -------
+        faces : list of FaceLiveness
+            The tracked faces seen in this frame.
+        events : list of Event
+            ``spoof_detected`` / ``liveness_confirmed`` when a track's decision changes.
+        """
+        self.frames += 1
+        faces = self.face_detector.detect(image)
+        faces = faces[faces.score >= self.confidence]
+        tracks = self._tracker.update(Detections(faces.xyxy, faces.score), image=image,
+                                      timestamp=timestamp)
+        gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
+        matched = [t for t in tracks if t.detection_index >= 0]
+        crops = [crop_face(image, faces.xyxy[t.detection_index]) for t in matched]
+        scores = (self.classifier.predict_real(crops) if self.classifier is not None and crops
+                  else np.full(len(crops), np.nan))
+        out: list[FaceLiveness] = []
+        events: list[Event] = []
+        for track, p_real in zip(matched, scores, strict=True):
+            box = faces.xyxy[track.detection_index]
+            state = self._tracks.get(track.id)
+            if state is None:
+                state = _FaceTrack(TrackCues(window=self.window, fps=self.fps),
+                                   deque(maxlen=self.window), first_frame=index)
+                self._tracks[track.id] = state
+            ear = None
+            if self.face_mesh is not None:
+                from livetrack.liveness.landmarks import eye_aspect_ratio
+
+                points, presence = self.face_mesh.landmarks(image, box)
+                if presence >= 0.5:
+                    ear = float(eye_aspect_ratio(points))
+            state.cues.update(gray, box, ear)
+            if np.isfinite(p_real):
+                state.scores.append(float(p_real))
+            state.frames += 1
+            state.last_frame = index
+            decision = fuse(list(state.scores) if self.classifier is not None else [],
+                            state.cues.summary(), params=self.fusion)
+            if state.frames < self.min_frames:
+                decision = LivenessDecision("unknown", decision.score, decision.cues)
+            state.votes[decision.label] += 1
+            state.fused.append(decision.score)
+            if decision.label != "unknown" and decision.label != state.label:
+                kind = "spoof_detected" if decision.label == "fake" else "liveness_confirmed"
+                events.append(Event(kind, index, timestamp, track.id, {
+                    "box": [round(float(v), 1) for v in box],
+                    "score": round(float(decision.score), 4),
+                    "cues": decision.cues,
+                }))
+            if decision.label != "unknown":
+                state.label = decision.label
+            out.append(FaceLiveness(track.id, box, float(p_real), decision, state.frames))
+        return out, events
+
+    def tracks(self) -> list[TrackVerdict]:
+        """Every face track so far with its majority label over decided frames."""
+        out = []
+        for tid, s in sorted(self._tracks.items()):
+            decided = {k: v for k, v in s.votes.items() if k != "unknown" and v}
+            label = max(decided, key=decided.get) if decided else "unknown"
+            if s.frames < self.min_frames:
+                label = "unknown"
+            mean = float(np.mean(s.fused)) if s.fused else float("nan")
+            out.append(TrackVerdict(tid, s.first_frame, s.last_frame, s.frames, label,
+                                    dict(s.votes), mean))
+        return out
+
+    def verdict(self) -> str:
+        """``"fake"`` if any long-enough track is judged fake, else ``"real"`` if any is
+        judged real, else ``"unknown"`` (no face followed for ``min_frames``)."""
+        labels = [t.label for t in self.tracks()]
+        if "fake" in labels:
+            return "fake"
+        return "real" if "real" in labels else "unknown"

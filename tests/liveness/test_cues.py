@@ -283,15 +283,75 @@ def test_track_cues_counts_blinks_in_the_window():
     assert cues.summary().blinks == 3
 
 
+def _ellipsoid_over_background(n: int, rate: float, seed: int = 0) -> list[np.ndarray]:
+    """The turning ellipsoid in front of a static textured wall (a head in a room)."""
+    tex, wall = _texture(seed), _texture(seed + 7)[:SIZE, :SIZE]
+    rng = np.random.default_rng(seed + 1)
+    frames = []
+    for t in range(n):
+        pose = _pose(t, rate)
+        face = render_ellipsoid(tex, *pose)
+        hit = render_ellipsoid(np.full_like(tex, 255.0), *pose) > 0
+        frames.append(_noisy(np.where(hit, face, wall), rng))
+    return frames
+
+
+def _jpeg(frames: list[np.ndarray], quality: int = 70) -> list[np.ndarray]:
+    return [cv2.imdecode(cv2.imencode(".jpg", f, [cv2.IMWRITE_JPEG_QUALITY, quality])[1], 0)
+            for f in frames]
+
+
+@pytest.mark.parametrize("rate", [0.01, 0.035])
+def test_parallax_of_context_separates_a_photo_from_a_head_in_a_room(rate):
+    plane = _jpeg(sequence("plane", 8, rate=rate))
+    head = _jpeg(_ellipsoid_over_background(8, rate))
+
+    def median_parallax(frames):
+        return float(np.median([planar_flow(frames[t], frames[t + 1], box_at(t), expand=0.6,
+                                            search=0.9).parallax for t in range(7)]))
+
+    flat, deep = median_parallax(plane), median_parallax(head)
+    # measured over 7 frame pairs: plane 0.024-0.029, head 0.29-0.46 (noise 2, JPEG 70)
+    assert flat < 0.06 and deep > 0.25
+    threshold = FusionParams().parallax_threshold
+    assert flat < threshold / 2 and deep > 1.25 * threshold
+
+
+def test_track_cues_parallax_needs_motion():
+    cues = TrackCues(window=20)
+    head = _ellipsoid_over_background(8, 0.035)
+    for t, frame in enumerate(head):
+        cues.update(frame, box_at(t))
+    s = cues.summary()
+    assert s.parallax_frames >= 5 and s.parallax > FusionParams().parallax_threshold
+    still = TrackCues(window=20, min_parallax_flow=50.0)  # nothing moves 50 px
+    for t, frame in enumerate(head):
+        still.update(frame, box_at(t))
+    assert still.summary().parallax_frames == 0 and math.isnan(still.summary().parallax)
+
+
 # ---------------------------------------------------------------- fusion
+def test_fuse_parallax_term_is_bounded_and_signed():
+    p = FusionParams()
+    base = dict(frames=30, planarity=math.nan, moving_frames=0, variation=0.2, blinks=0,
+                ear_frames=0)
+    flat = fuse([], CueSummary(**base, parallax=0.03, parallax_frames=20))
+    deep = fuse([], CueSummary(**base, parallax=0.6, parallax_frames=20))
+    few = fuse([], CueSummary(**base, parallax=0.6, parallax_frames=p.min_parallax_frames - 1))
+    assert flat.label == "fake" and -p.parallax_weight <= flat.breakdown["parallax"] < -2.0
+    assert deep.label == "real" and 2.0 < deep.breakdown["parallax"] <= p.parallax_weight
+    assert few.breakdown["parallax"] == 0.0
+
+
 def test_fuse_planar_track_is_fake_and_3d_track_is_real():
     plane = _track("plane", 12, 0.07).summary()
     bump = _track("ellipsoid", 12, 0.07).summary()
     assert plane.moving_frames >= 10 and bump.moving_frames >= 10
+    w = FusionParams().planarity_weight
     d = fuse([0.2] * 12, plane)
-    assert d.label == "fake" and d.breakdown["planarity"] < -1.5
+    assert d.label == "fake" and d.breakdown["planarity"] < -0.75 * w
     d = fuse([0.8] * 12, bump)
-    assert d.label == "real" and d.breakdown["planarity"] > 1.0
+    assert d.label == "real" and d.breakdown["planarity"] > 0.5 * w
     # the motion cue overrides a mildly wrong classifier both ways
     assert fuse([0.6] * 12, plane).label == "fake"
     assert fuse([0.4] * 12, bump).label == "real"

@@ -133,6 +133,11 @@ class PlanarFlow:
         planar residual floor is about 0.2 px).
     diagonal : float
         The box diagonal in pixels used for the normalisation.
+    residual_q75_px : float
+        75th percentile of the homography residuals in pixels.
+    flow_q90 : float
+        90th percentile of the point displacements in pixels: how far the
+        fastest-moving tenth of the region moved.
     """
 
     residual: float
@@ -141,17 +146,46 @@ class PlanarFlow:
     flow: float
     fb_error: float
     diagonal: float
+    residual_q75_px: float = math.nan
+    flow_q90: float = math.nan
+
+    @property
+    def parallax(self) -> float:
+        """Share of the motion the best plane leaves unexplained:
+        ``residual_q75_px / flow_q90`` (``nan`` without motion).
+
+        Over a region holding the face *and its surroundings* this is the
+        context cue: a photo or a phone moves as one plane with its border and
+        the hand-held frame around it, so one homography explains nearly all the
+        flow (the ratio is tracking noise over the motion), while a live head
+        moves against a static background and turns in depth, which no single
+        homography explains (the ratio is a sizeable share of the motion).  The
+        75th percentile of the residuals sees a second motion that covers a
+        quarter of the points or more, where the median of a robust fit would
+        follow the larger group only; the motion scale is the 90th percentile of
+        the displacements, so a moving head over a larger still background still
+        counts as motion.
+        """
+        if not (self.flow_q90 > 0):
+            return math.nan
+        return self.residual_q75_px / self.flow_q90
 
 
-def _median_residual(model: np.ndarray | None, p0: np.ndarray, p1: np.ndarray,
-                     projective: bool) -> float:
+def _residuals(model: np.ndarray | None, p0: np.ndarray, p1: np.ndarray,
+               projective: bool) -> np.ndarray | None:
     if model is None or not np.all(np.isfinite(model)):
-        return math.nan
+        return None
     if projective:
         q = cv2.perspectiveTransform(p0.reshape(-1, 1, 2), model).reshape(-1, 2)
     else:
         q = p0 @ model[:, :2].T + model[:, 2]
-    return float(np.median(np.linalg.norm(q - p1, axis=1)))
+    return np.linalg.norm(q - p1, axis=1)
+
+
+def _median_residual(model: np.ndarray | None, p0: np.ndarray, p1: np.ndarray,
+                     projective: bool) -> float:
+    r = _residuals(model, p0, p1, projective)
+    return math.nan if r is None else float(np.median(r))
 
 
 def planar_flow(prev_gray: np.ndarray, gray: np.ndarray, box: np.ndarray, *,
@@ -258,15 +292,19 @@ def planar_flow(prev_gray: np.ndarray, gray: np.ndarray, box: np.ndarray, *,
         return nan_result
     g0 = p0.reshape(-1, 2)[good].astype(np.float64)
     g1 = q1[good].astype(np.float64)
-    flow = float(np.median(np.linalg.norm(g1 - g0, axis=1)))
+    disp = np.linalg.norm(g1 - g0, axis=1)
+    flow = float(np.median(disp))
+    flow_q90 = float(np.percentile(disp, 90))
     fbe = float(np.median(fb[good]))
     if n < min_points:
-        return PlanarFlow(math.nan, math.nan, n, flow, fbe, diag)
+        return PlanarFlow(math.nan, math.nan, n, flow, fbe, diag, math.nan, flow_q90)
     hom, _ = cv2.findHomography(g0, g1, cv2.LMEDS)
     aff, _ = cv2.estimateAffine2D(g0, g1, method=cv2.LMEDS)
-    res_h = _median_residual(hom, g0, g1, projective=True)
+    r_h = _residuals(hom, g0, g1, projective=True)
+    res_h = math.nan if r_h is None else float(np.median(r_h))
+    q75_h = math.nan if r_h is None else float(np.percentile(r_h, 75))
     res_a = _median_residual(aff, g0, g1, projective=False)
-    return PlanarFlow(res_h / diag, res_a / diag, n, flow, fbe, diag)
+    return PlanarFlow(res_h / diag, res_a / diag, n, flow, fbe, diag, q75_h, flow_q90)
 
 
 def homography_residual(prev_gray: np.ndarray, gray: np.ndarray, box: np.ndarray, *,
@@ -447,6 +485,12 @@ class CueSummary:
     planarity_px : float
         Median homography residual in pixels over the moving frames, to
         compare with the tracking noise of the camera (``nan`` if none).
+    parallax : float
+        Median :attr:`PlanarFlow.parallax` of the face box with its
+        surroundings (the context region) over the frame pairs whose fastest
+        tenth moved at least ``min_parallax_flow`` pixels (``nan`` if none).
+    parallax_frames : int
+        Those frame pairs.
     """
 
     frames: int
@@ -458,6 +502,8 @@ class CueSummary:
     flow: float = math.nan
     affine_planarity: float = math.nan
     planarity_px: float = math.nan
+    parallax: float = math.nan
+    parallax_frames: int = 0
 
 
 def _nanmedian(values: np.ndarray) -> float:
@@ -490,11 +536,19 @@ class TrackCues:
         Side of the crops compared by :func:`frame_variation`.
     drop, max_blink_seconds : float
         :func:`count_blinks` parameters.
+    context : float
+        The parallax cue's region: the face box grown by this fraction of its
+        size on every side (0.6: the head, some shoulder and background, and for
+        a spoof the photo's or phone's border).
+    min_parallax_flow : float
+        Pixels the fastest tenth of the context region must move for a frame
+        pair to count in the parallax cue.
     """
 
     def __init__(self, window: int = 45, fps: float = 15.0, *, min_flow: float = 0.5,
                  max_corners: int = 80, size: int = 64, drop: float = 0.2,
-                 max_blink_seconds: float = 0.5) -> None:
+                 max_blink_seconds: float = 0.5, context: float = 0.6,
+                 min_parallax_flow: float = 1.0) -> None:
         if window < 2:
             raise ConfigError(f"window={window} is below 2; pass the number of frames to keep")
         if not fps > 0:
@@ -506,7 +560,10 @@ class TrackCues:
         self.size = int(size)
         self.drop = float(drop)
         self.max_blink_seconds = float(max_blink_seconds)
-        self._keys = ("residual", "residual_px", "affine", "n_points", "flow", "variation", "ear")
+        self.context = float(context)
+        self.min_parallax_flow = float(min_parallax_flow)
+        self._keys = ("residual", "residual_px", "affine", "n_points", "flow", "variation", "ear",
+                      "parallax", "context_flow")
         self._values: dict[str, deque[float]] = {k: deque(maxlen=self.window) for k in self._keys}
         self._prev: np.ndarray | None = None
         self._prev_box: np.ndarray | None = None
@@ -539,18 +596,22 @@ class TrackCues:
         """
         gray = _as_gray(gray_frame, "gray_frame")
         b = _as_box(box)
-        res = res_px = aff = npts = flow = var = math.nan
+        res = res_px = aff = npts = flow = var = par = cflow = math.nan
         if self._prev is not None and self._prev.shape != gray.shape:
             self._prev = None
         if self._prev is not None and self._prev_box is not None:
             pf = planar_flow(self._prev, gray, self._prev_box, max_corners=self.max_corners)
             res, aff, npts, flow = pf.residual, pf.affine_residual, float(pf.n_points), pf.flow
             res_px = pf.residual * pf.diagonal
+            ctx = planar_flow(self._prev, gray, self._prev_box, max_corners=2 * self.max_corners,
+                              expand=self.context, search=self.context + 0.3)
+            par, cflow = ctx.parallax, ctx.flow_q90
             c0, c1 = _crop(self._prev, b), _crop(gray, b)
             if c0.size and c1.size:
                 var = frame_variation(c0, c1, self.size)
         e = math.nan if ear is None else float(ear)
-        for k, v in zip(self._keys, (res, res_px, aff, npts, flow, var, e), strict=True):
+        for k, v in zip(self._keys, (res, res_px, aff, npts, flow, var, e, par, cflow),
+                        strict=True):
             self._values[k].append(v)
         self._prev = gray
         self._prev_box = b
@@ -561,6 +622,7 @@ class TrackCues:
         flow = v["flow"]
         moving = np.isfinite(v["residual"]) & np.isfinite(flow) & (flow >= self.min_flow)
         ear = v["ear"]
+        par_ok = np.isfinite(v["parallax"]) & (v["context_flow"] >= self.min_parallax_flow)
         return CueSummary(
             frames=len(self),
             planarity=_nanmedian(v["residual"][moving]),
@@ -572,6 +634,8 @@ class TrackCues:
             flow=_nanmedian(flow),
             affine_planarity=_nanmedian(v["affine"][moving]),
             planarity_px=_nanmedian(v["residual_px"][moving]),
+            parallax=_nanmedian(v["parallax"][par_ok]),
+            parallax_frames=int(par_ok.sum()),
         )
 
 
@@ -621,6 +685,21 @@ class FusionParams:
         Width of its logistic in natural-log units.
     variation_weight : float
         Largest (fake) log-likelihood ratio of the variation cue.
+    parallax_threshold : float
+        :attr:`CueSummary.parallax` (share of the motion of the face and its
+        surroundings that the best homography leaves unexplained) at which the
+        parallax cue is neutral.  Physics: for a plane the ratio is tracking
+        noise over motion: 0.025 on the synthetic plane of the tests (noise 2,
+        JPEG 70), about 0.13 for 0.2 px of webcam tracking noise at the 1.5 px
+        motion gate; a 3-D head turning in front of a static background leaves
+        0.44-0.46 (synthetic ellipsoid, 0.6-0.2 rad/s), the face box alone
+        0.22-0.38.  The default sits between.
+    parallax_width : float
+        Width of its logistic in natural-log units.
+    parallax_weight : float
+        Largest log-likelihood ratio of the parallax cue.
+    min_parallax_frames : int
+        Fewest frame pairs with enough motion for the parallax cue to count.
     blink_weight : float
         Log-likelihood ratio added when at least one blink was seen (no blink
         in a short window is normal and adds nothing; a replay blinks too).
@@ -632,8 +711,12 @@ class FusionParams:
     classifier_weight: float = 1.0
     planarity_threshold: float = 2.0e-3
     planarity_width: float = 0.3
-    planarity_weight: float = 2.0
+    planarity_weight: float = 1.0
     min_moving_frames: int = 5
+    parallax_threshold: float = 0.2
+    parallax_width: float = 0.4
+    parallax_weight: float = 2.5
+    min_parallax_frames: int = 5
     variation_threshold: float = 0.02
     variation_width: float = 0.35
     variation_weight: float = 1.5
@@ -671,10 +754,11 @@ def fuse(p_real_scores: Sequence[float], cues: CueSummary, *,
     """Fuse per-frame classifier scores with the motion cues of a track.
 
     Naive Bayes in log-odds: ``logit P = w_c * logit(mean p) + L_planar +
-    L_variation + L_blink``, each cue's term a bounded log-likelihood ratio
+    L_parallax + L_variation + L_blink``, each cue's term a bounded log-likelihood ratio
     (:class:`FusionParams`).  The planarity term is
     ``w_p * (2 * logistic(ln(r / r0) / width) - 1)``, used only with
-    ``min_moving_frames`` moving frames; the variation term is
+    ``min_moving_frames`` moving frames; the parallax term has the same form
+    with ``parallax_threshold`` and ``parallax_width``; the variation term is
     ``-w_v * logistic(ln(v0 / v) / width)`` (only fake evidence); a blink adds
     ``w_b``.  With no classifier scores the classifier term is 0 (prior 0.5).
 
@@ -695,7 +779,8 @@ def fuse(p_real_scores: Sequence[float], cues: CueSummary, *,
     p = params if params is not None else FusionParams()
     scores = np.asarray(list(p_real_scores), dtype=np.float64).reshape(-1)
     scores = scores[np.isfinite(scores)]
-    terms = {"classifier": 0.0, "planarity": 0.0, "variation": 0.0, "blinks": 0.0}
+    terms = {"classifier": 0.0, "planarity": 0.0, "parallax": 0.0, "variation": 0.0,
+             "blinks": 0.0}
     if scores.size:
         m = float(np.clip(scores.mean(), 0.01, 0.99))
         terms["classifier"] = p.classifier_weight * math.log(m / (1.0 - m))
@@ -703,6 +788,10 @@ def fuse(p_real_scores: Sequence[float], cues: CueSummary, *,
             and cues.planarity > 0:
         z = math.log(cues.planarity / p.planarity_threshold) / p.planarity_width
         terms["planarity"] = p.planarity_weight * (2.0 * _logistic(z) - 1.0)
+    if cues.parallax_frames >= p.min_parallax_frames and math.isfinite(cues.parallax) \
+            and cues.parallax > 0:
+        z = math.log(cues.parallax / p.parallax_threshold) / p.parallax_width
+        terms["parallax"] = p.parallax_weight * (2.0 * _logistic(z) - 1.0)
     if math.isfinite(cues.variation):
         z = math.log(p.variation_threshold / max(cues.variation, 1e-12)) / p.variation_width
         terms["variation"] = -p.variation_weight * _logistic(z)

@@ -179,7 +179,7 @@ class LivenessMonitor:
             decision = fuse(list(state.scores) if self.classifier is not None else [],
                             state.cues.summary(), params=self.fusion)
             if state.frames < self.min_frames:
-                decision = LivenessDecision("unknown", decision.score, decision.cues)
+                decision = LivenessDecision("unknown", decision.score, decision.breakdown)
             state.votes[decision.label] += 1
             state.fused.append(decision.score)
             if decision.label != "unknown" and decision.label != state.label:
@@ -187,7 +187,7 @@ class LivenessMonitor:
                 events.append(Event(kind, index, timestamp, track.id, {
                     "box": [round(float(v), 1) for v in box],
                     "score": round(float(decision.score), 4),
-                    "cues": decision.cues,
+                    "log_odds": {k: round(float(v), 3) for k, v in decision.breakdown.items()},
                 }))
             if decision.label != "unknown":
                 state.label = decision.label

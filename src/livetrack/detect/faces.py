@@ -35,7 +35,7 @@ import numpy as np
 
 from livetrack.errors import ConfigError, ModelError
 from livetrack.motion.base import as_uint8_image
-from livetrack.paths import shared_data_dir
+from livetrack.paths import require_model_file, shared_data_dir
 from livetrack.registry import Registry
 from livetrack.types import Detections
 
@@ -226,16 +226,7 @@ class YuNetFaceDetector(FaceDetector):
 
 def _create_yunet(path: Path, confidence: float, nms: float, top_k: int) -> cv2.FaceDetectorYN:
     """``cv2.FaceDetectorYN.create`` with every failure turned into a one-line ModelError."""
-    if not path.is_file():
-        what = "is a folder, not a file" if path.is_dir() else "not found"
-        raise ModelError(f"YuNet face model {path} {what}; " + _HOW_TO_PROVIDE)
-    try:
-        with path.open("rb") as handle:
-            handle.read(1)
-    except OSError as exc:
-        raise ModelError(
-            f"YuNet face model {path} is unreadable ({exc.strerror}); " + _HOW_TO_PROVIDE
-        ) from exc
+    require_model_file(path, "YuNet face model", _HOW_TO_PROVIDE)
     try:
         detector = cv2.FaceDetectorYN.create(str(path), "", (320, 320), confidence, nms, top_k)
     except cv2.error as exc:

@@ -35,7 +35,7 @@ import numpy as np
 
 from livetrack.errors import ModelError
 from livetrack.motion.base import as_uint8_image
-from livetrack.paths import shared_data_dir
+from livetrack.paths import require_model_file, shared_data_dir
 
 #: environment variable naming a Face Mesh ``face_landmark.tflite`` file
 FACE_MESH_ENV = "LIVETRACK_FACE_MESH"
@@ -175,16 +175,7 @@ class FaceMesh:
 
 def _load_face_mesh(path: Path) -> tuple[cv2.dnn.Net, str, str]:
     """Read the network and find its landmark and face-flag outputs by their sizes."""
-    if not path.is_file():
-        what = "is a folder, not a file" if path.is_dir() else "not found"
-        raise ModelError(f"Face Mesh model {path} {what}; " + _HOW_TO_PROVIDE)
-    try:
-        with path.open("rb") as handle:
-            handle.read(1)
-    except OSError as exc:
-        raise ModelError(
-            f"Face Mesh model {path} is unreadable ({exc.strerror}); " + _HOW_TO_PROVIDE
-        ) from exc
+    require_model_file(path, "Face Mesh model", _HOW_TO_PROVIDE)
     try:
         net = cv2.dnn.readNetFromTFLite(str(path))
         names = list(net.getUnconnectedOutLayersNames())

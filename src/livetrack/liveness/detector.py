@@ -27,6 +27,7 @@ import numpy as np
 
 from livetrack.detect.faces import FaceDetector, crop_face
 from livetrack.liveness.cues import FusionParams, LivenessDecision, TrackCues, fuse
+from livetrack.liveness.landmarks import eye_aspect_ratio
 from livetrack.liveness.model import LivenessClassifier
 from livetrack.types import Detections, Event
 
@@ -166,8 +167,6 @@ class LivenessMonitor:
                 self._tracks[track.id] = state
             ear = None
             if self.face_mesh is not None:
-                from livetrack.liveness.landmarks import eye_aspect_ratio
-
                 points, presence = self.face_mesh.landmarks(image, box)
                 if presence >= 0.5:
                     ear = float(eye_aspect_ratio(points))

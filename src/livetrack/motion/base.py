@@ -37,6 +37,11 @@ def as_uint8_image(image: np.ndarray, who: str) -> np.ndarray:
     return image
 
 
+def to_uint8_image(values: np.ndarray) -> np.ndarray:
+    """Round a float image (a learned mean, say) to the nearest uint8, clipped to 0-255."""
+    return np.clip(values + 0.5, 0, 255).astype(np.uint8)
+
+
 class BackgroundModel(ABC):
     """Online background model: ``apply`` a frame, get a foreground mask.
 
@@ -70,6 +75,11 @@ class BackgroundModel(ABC):
     @abstractmethod
     def _apply(self, image: np.ndarray) -> np.ndarray:
         """Model-specific update; ``image`` is validated and of constant shape."""
+
+    def _not_learned(self) -> ModelError:
+        """The error for asking a model that has seen no frame for what it learned."""
+        return ModelError(f"{self.name or type(self).__name__}: no background yet; "
+                          "call apply() with a frame first")
 
     @abstractmethod
     def _reset(self) -> None:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
+from livetrack.errors import ConfigError
 from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel
 
 
@@ -111,7 +111,7 @@ class FrameDifference(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._previous is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         return self._previous.copy()
 
 
@@ -187,5 +187,5 @@ class ThreeFrameDifference(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._prev1 is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         return self._prev1.copy()

@@ -38,8 +38,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel
+from livetrack.errors import ConfigError
+from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel, to_uint8_image
 from livetrack.motion.running_gaussian import RunningGaussian, ramp_confidence
 
 _LOG_SCALE = np.float32(100.0)  # 100 * ln(I + 10): slope ~1 grey level per level near I = 90
@@ -284,7 +284,7 @@ class GradientModel(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._mx is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         return self._confidence(*self.gradients(image))
 
     def _learn(
@@ -340,8 +340,8 @@ class GradientModel(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._image_mean is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
-        return np.clip(self._image_mean + 0.5, 0, 255).astype(np.uint8)
+            raise self._not_learned()
+        return to_uint8_image(self._image_mean)
 
 
 class ColorGradientFusion(BackgroundModel):

@@ -301,5 +301,5 @@ class KernelDensity(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._bg is None:
-            raise ModelError("kde: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         return self._bg.copy()

@@ -135,7 +135,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
+from livetrack.errors import ConfigError
 from livetrack.motion.base import BackgroundModel
 
 __all__ = ["Kestrel", "KestrelBest", "lbsp_codes"]
@@ -528,7 +528,7 @@ class Kestrel(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._samples is None or self._shape is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         c, n, h, w = self._samples.shape
         planes = [
             cv2.reduce(self._samples[ch].reshape(n, h * w), 0, cv2.REDUCE_AVG, dtype=cv2.CV_32F)

@@ -51,8 +51,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import FOREGROUND, BackgroundModel
+from livetrack.errors import ConfigError
+from livetrack.motion.base import FOREGROUND, BackgroundModel, to_uint8_image
 
 
 class MixtureOfGaussians(BackgroundModel):
@@ -229,7 +229,7 @@ class MixtureOfGaussians(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._w is None or self._shape is None:
-            raise ModelError("mog: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         best = np.argmax(self._w * self._w / self._var, axis=0)
         mean = np.take_along_axis(self._mu, best[None, None, :], axis=0)[0]  # (C, P)
-        return np.clip(mean.T + 0.5, 0, 255).astype(np.uint8).reshape(self._shape)
+        return to_uint8_image(mean.T).reshape(self._shape)

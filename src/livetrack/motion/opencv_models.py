@@ -63,7 +63,7 @@ class _OpenCVSubtractor(BackgroundModel):
         """
         if not self._seen or self._shape is None:
             # OpenCV asserts (KNN even crashes) on an empty model; refuse first.
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         bg = self._subtractor.getBackgroundImage()
         if bg is None or bg.size == 0:
             raise ModelError(f"{self.name}: OpenCV returned no background image; apply more frames first")

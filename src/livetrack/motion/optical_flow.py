@@ -19,8 +19,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import FOREGROUND, BackgroundModel
+from livetrack.errors import ConfigError
+from livetrack.motion.base import FOREGROUND, BackgroundModel, to_uint8_image
 
 
 class FarnebackFlow(BackgroundModel):
@@ -151,5 +151,5 @@ class FarnebackFlow(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._mean is None:
-            raise ModelError("flow: no background yet; call apply() with a frame first")
-        return np.clip(self._mean + 0.5, 0, 255).astype(np.uint8)
+            raise self._not_learned()
+        return to_uint8_image(self._mean)

@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 
 from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel
+from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel, to_uint8_image
 
 
 def ramp_confidence(distance: np.ndarray, low: float, high: float) -> np.ndarray:
@@ -225,7 +225,7 @@ class RunningGaussian(BackgroundModel):
             When no frame has been applied yet or ``image`` has another shape.
         """
         if self._mean is None or self._var is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         if image.shape != self._mean.shape:
             raise ModelError(
                 f"{self.name}: image shape {image.shape} differs from the model's "
@@ -301,5 +301,5 @@ class RunningGaussian(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._mean is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
-        return np.clip(self._mean + 0.5, 0, 255).astype(np.uint8)
+            raise self._not_learned()
+        return to_uint8_image(self._mean)

@@ -29,8 +29,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel
+from livetrack.errors import ConfigError
+from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel, to_uint8_image
 
 #: ratio of a Gaussian's standard deviation to its median absolute deviation
 MAD_TO_SIGMA = 1.4826
@@ -104,7 +104,7 @@ class ApproximateMedian(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._bg is None or self._mad is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         if not self.adaptive:
             return np.full(self._bg.shape, self.threshold, np.float32)
         return np.maximum(np.float32(self.k * MAD_TO_SIGMA) * self._mad, np.float32(self.threshold))
@@ -145,5 +145,5 @@ class ApproximateMedian(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._bg is None:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
-        return np.clip(self._bg + 0.5, 0, 255).astype(np.uint8)
+            raise self._not_learned()
+        return to_uint8_image(self._bg)

@@ -34,8 +34,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from livetrack.errors import ConfigError, ModelError
-from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel
+from livetrack.errors import ConfigError
+from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel, to_uint8_image
 
 
 def autocorrelation(history: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -220,7 +220,7 @@ class WienerPredictor(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._hist is None or self._count == 0:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
+            raise self._not_learned()
         if self._coef is None or self._mean is None or self._sigma is None:
             last = self._last(1)
             return last.copy(), np.full(last.shape, self.max_sigma / 2, np.float32)
@@ -270,5 +270,5 @@ class WienerPredictor(BackgroundModel):
             When no frame has been applied yet.
         """
         if self._hist is None or self._count == 0:
-            raise ModelError(f"{self.name}: no background yet; call apply() with a frame first")
-        return np.clip(self._last(1) + 0.5, 0, 255).astype(np.uint8)
+            raise self._not_learned()
+        return to_uint8_image(self._last(1))

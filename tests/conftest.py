@@ -25,3 +25,14 @@ def highway_dir(shared_data: Path) -> Path:
     if not (path / "input").is_dir():
         pytest.skip(f"CDnet highway not found under {path}")
     return path
+
+
+@pytest.fixture(scope="session")
+def crops_a(shared_data: Path):
+    """The liveness face crops of one person (``liveness/crops_a``), read once per session."""
+    from livetrack.liveness.dataset import load_crops
+
+    folder = shared_data / "liveness" / "crops_a"
+    if not folder.is_dir():
+        pytest.skip(f"liveness crops not found under {folder}")
+    return load_crops(folder)

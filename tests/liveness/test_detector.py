@@ -6,16 +6,14 @@ import cv2
 import pytest
 
 from livetrack.detect.faces import build_face_detector
-from livetrack.liveness.dataset import load_crops
 from livetrack.liveness.detector import LivenessMonitor
 from livetrack.liveness.landmarks import FaceMesh
 from livetrack.liveness.texture import train_texture
 
 
 @pytest.fixture(scope="module")
-def texture(shared_data: Path):
-    crops = load_crops(shared_data / "liveness" / "crops_a")
-    return train_texture(crops.images, crops.labels, seed=0)
+def texture(crops_a):
+    return train_texture(crops_a.images, crops_a.labels, seed=0)
 
 
 def _monitor_video(path: Path, classifier) -> LivenessMonitor:

@@ -5,14 +5,13 @@ from __future__ import annotations
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
 from livetrack.errors import ConfigError, DatasetError, ModelError
-from livetrack.liveness.dataset import load_crops, stratified_split
+from livetrack.liveness.dataset import stratified_split
 from livetrack.liveness.model import FAKE, REAL, load_model
 from livetrack.liveness.net import (
     MEAN,
@@ -42,14 +41,6 @@ def _synthetic_crops(n_per_class: int, seed: int = 0) -> tuple[list[np.ndarray],
             crops.append(np.clip(img, 0, 255).astype(np.uint8))
             labels.append(label)
     return crops, np.asarray(labels)
-
-
-@pytest.fixture(scope="module")
-def crops_a(shared_data: Path):
-    path = shared_data / "liveness" / "crops_a"
-    if not path.is_dir():
-        pytest.skip(f"liveness crops not found under {path}")
-    return load_crops(path)
 
 
 @pytest.fixture(scope="module")

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
 
 from livetrack.errors import DatasetError, ModelError
-from livetrack.liveness.dataset import load_crops, stratified_split
+from livetrack.liveness.dataset import stratified_split
 from livetrack.liveness.model import FAKE, REAL, load_model
 from livetrack.liveness.texture import PAYLOAD_FILE, TextureClassifier, train_texture
 
@@ -25,14 +23,6 @@ def synthetic_crops(n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
         images.append(crop)
         labels.append(FAKE if i % 2 else REAL)
     return images, np.asarray(labels)
-
-
-@pytest.fixture(scope="module")
-def crops_a(shared_data: Path):
-    folder = shared_data / "liveness" / "crops_a"
-    if not folder.is_dir():
-        pytest.skip(f"liveness crops not found under {folder}")
-    return load_crops(folder)
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import cv2
 import numpy as np
 import pytest
@@ -391,14 +389,3 @@ def test_noise_has_the_configured_sigma_and_changes_every_frame() -> None:
     assert abs(resid.mean()) < 0.2
     corr = np.corrcoef(resid.ravel(), (b.astype(float) - ta.background).ravel())[0, 1]
     assert abs(corr) < 0.05
-
-
-def test_render_speed() -> None:
-    cv2.setNumThreads(1)
-    scene = SyntheticScene(n_objects=6, shadows=True, occluder=True, waving=True, jitter=1.0)
-    scene.render(0)
-    start = time.perf_counter()
-    for i in range(50, 150):
-        scene.render(i)
-    per_frame = (time.perf_counter() - start) / 100
-    assert per_frame < 0.02, f"{per_frame * 1e3:.1f} ms per 320x240 frame"

@@ -192,7 +192,9 @@ def test_kitti17_ground_truth_against_itself(shared_data, tmp_path):
     assert r["sequence"] == "KITTI-17" and r["frames"] == 145
     assert r["hota"] == pytest.approx(100.0) and r["mota"] == pytest.approx(100.0)
     assert r["gt_dets"] == len(considered) == 683
-    res = evaluate_mot_folder(shared_data / "mot" / "mot15", lambda seq: considered)
+    res = evaluate_mot_folder(
+        shared_data / "mot" / "mot15", lambda seq: considered, sequences=["KITTI-17"]
+    )
     assert list(res) == ["KITTI-17", COMBINED] and res[COMBINED]["idf1"] == pytest.approx(100.0)
 
 
@@ -204,7 +206,8 @@ def test_mot15_sequences_with_ground_truth(shared_data):
     if "KITTI-17" not in seqs:
         pytest.skip(f"MOT15 KITTI-17 ground truth not found under {root}")
     pytest.importorskip("motmetrics")
-    assert set(seqs) == {"KITTI-17", "TUD-Campus"}
+    # the shared data may hold more sequences with ground truth (ETH-*, KITTI-13, ADL-Rundle-8)
+    assert {"KITTI-17", "TUD-Campus"} <= set(seqs)
     tud = seqs["TUD-Campus"]
     assert tud.gt_path.parts[-3:] == ("data", "TUD-Campus", "gt.txt")  # inside motmetrics
     assert tud.det_path.is_file() and tud.length == 71 and tud.size == (640, 480)
@@ -213,7 +216,7 @@ def test_mot15_sequences_with_ground_truth(shared_data):
         rows = read_mot_rows(seq.gt_path, kind="ground truth")
         return rows[rows[:, 6] != 0]
 
-    res = evaluate_mot15(considered, data_root=root)
+    res = evaluate_mot15(considered, data_root=root, sequences=["KITTI-17", "TUD-Campus"])
     assert list(res) == ["KITTI-17", "TUD-Campus", COMBINED]
     assert res[COMBINED]["hota"] == pytest.approx(100.0)
     assert res[COMBINED]["gt_dets"] == 683 + 359
@@ -227,5 +230,5 @@ def test_mot15_sequences_with_ground_truth(shared_data):
     only = evaluate_mot15(det_as_tracks, data_root=root, sequences=["TUD-Campus"])
     assert list(only) == ["TUD-Campus", COMBINED]
     assert only["TUD-Campus"]["assa"] < 10 < only["TUD-Campus"]["deta"]
-    with pytest.raises(DatasetError, match="ETH-Bahnhof"):
-        evaluate_mot15(considered, data_root=root, sequences=["ETH-Bahnhof"])
+    with pytest.raises(DatasetError, match="PETS09-S2L1"):
+        evaluate_mot15(considered, data_root=root, sequences=["PETS09-S2L1"])

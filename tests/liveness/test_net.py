@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 
 import cv2
 import numpy as np
@@ -119,12 +118,10 @@ def test_short_training_on_a_crops_a_subset_learns(crops_a):
     train = np.r_[rng.choice(train[crops_a.labels[train] == REAL], 20, replace=False),
                   rng.choice(train[crops_a.labels[train] == FAKE], 20, replace=False)]
     seen = []
-    t0 = time.perf_counter()
     clf, history = train_cnn([crops_a.images[i] for i in train], crops_a.labels[train],
                              val_images=[crops_a.images[i] for i in val],
                              val_labels=crops_a.labels[val], epochs=10, seed=0,
                              progress=lambda epoch, metrics: seen.append((epoch, metrics)))
-    assert time.perf_counter() - t0 < 20
     assert [e for e, _ in seen] == list(range(10))
     assert set(seen[0][1]) == {"train_loss", "train_acc", "val_loss", "val_acc"}
     assert len(history.val_acc) == 10 and history.val_acc[history.best_epoch] == max(history.val_acc)

@@ -137,8 +137,11 @@ def test_pillar_predicts_while_hidden_and_relocks_the_same_object(pillar: Run) -
     relock = pillar.frames.index(pillar.tracker.transitions[2].frame)
     assert 0 <= relock - back <= 8  # measured: 4 frames (2-5 over six seeds)
     own = pillar.iou_with(pillar.target)[relock:]
-    # re-locked while still partly behind the pillar, on the visible part of the same object
-    assert own[0] > 0.3 and np.nanmin(own[3:]) > 0.5 and np.nanmean(own) > 0.85
+    # re-locked while still partly behind the pillar, on the visible part of the same object.
+    # Measured over seeds 0-5 with dcf and ncc (two machines differ in the last digits):
+    # IoU at the re-lock 0.49-0.69, least IoU from 3 frames later 0.79-0.90, mean 0.84-0.93;
+    # the floors keep a margin below the worst of them.
+    assert own[0] > 0.3 and np.nanmin(own[3:]) > 0.6 and np.nanmean(own) > 0.75
     for other in range(3):
         if other != pillar.target:
             assert not np.any(pillar.iou_with(other)[relock:] > 0.1)

@@ -1,11 +1,17 @@
 """Core value types that flow between pipeline stages.
 
 ``Frame`` carries one image with its index and timestamp; ``Detections`` is the
-single type every detector returns (boxes in ``xyxy`` float pixels).
+single type every detector returns (boxes in ``xyxy`` float pixels);
+``Tracks`` is its columnar twin that every tracker returns (the multi-object
+tracker and the single-target machine alike), read by drawing, sinks and
+analytics; ``Track`` is one row of it; ``TrackState`` the lifecycle of the
+seed thesis (section 3.2) shared by all trackers; ``Event`` what trackers and
+analytics report.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -165,9 +171,16 @@ class TrackState(StrEnum):
     DELETED = "deleted"
 
 
+#: the states in code order: ``Tracks.state`` holds ``STATE_CODES.index(state)``
+STATE_CODES: tuple[TrackState, ...] = (
+    TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY, TrackState.DELETED,
+)
+_CODE = {s: i for i, s in enumerate(STATE_CODES)}
+
+
 @dataclass(slots=True)
 class Track:
-    """One tracked object as returned by a multi-object tracker for one frame.
+    """One tracked object in one frame: a row of :class:`Tracks`.
 
     Attributes
     ----------
@@ -189,6 +202,8 @@ class Track:
         Consecutive frames without a match.
     detection_index : int
         Index of the detection matched this frame, or -1.
+    class_id : int
+        Class of the object (0 for generic moving objects, -1 unknown).
     """
 
     id: int
@@ -200,6 +215,197 @@ class Track:
     hits: int = 0
     misses: int = 0
     detection_index: int = -1
+    class_id: int = 0
+
+
+@dataclass(slots=True)
+class Tracks:
+    """The tracks a tracker reports for one frame, as columns (the twin of :class:`Detections`).
+
+    Every tracker returns this type, so drawing, sinks and analytics read one
+    thing.  Iterating gives :class:`Track` rows; an integer index gives one
+    :class:`Track`; a slice, boolean mask or index array gives a smaller
+    :class:`Tracks`.
+
+    Parameters
+    ----------
+    xyxy : np.ndarray
+        ``(N, 4)`` float32 boxes in pixels.
+    id : np.ndarray
+        ``(N,)`` int64 track ids.
+    state : np.ndarray
+        ``(N,)`` int8 state codes, indexes into :data:`STATE_CODES` (use
+        :meth:`states`, :meth:`in_state` or :meth:`with_state` rather than codes).
+    score, class_id, detection_index, age, hits, misses, velocity : np.ndarray, optional
+        ``(N,)`` float32 score, int32 class id (default 0), int64 matched
+        detection index (default -1), int64 age, hits and misses (default 0),
+        ``(N, 2)`` float32 centre velocity in pixels per frame (default 0).
+
+    Examples
+    --------
+    >>> t = Tracks(np.array([[0, 0, 4, 4], [5, 5, 9, 9]]), id=[3, 7],
+    ...            state=Tracks.codes([TrackState.TRACKING, TrackState.RECOVERY]))
+    >>> len(t), [x.id for x in t], t.with_state(TrackState.TRACKING).id.tolist()
+    (2, [3, 7], [3])
+    >>> t[1].state.value
+    'recovery'
+    """
+
+    xyxy: np.ndarray
+    id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    state: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int8))
+    score: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    class_id: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
+    detection_index: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    age: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    hits: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    misses: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.float32))
+
+    def __post_init__(self) -> None:
+        self.xyxy = np.asarray(self.xyxy, dtype=np.float32).reshape(-1, 4)
+        n = len(self.xyxy)
+
+        def column(value: Any, dtype: Any, default: float, name: str, shape=()) -> np.ndarray:
+            arr = np.asarray(value, dtype)
+            if arr.size == 0 and n:
+                return np.full((n, *shape), default, dtype)
+            arr = arr.reshape(-1, *shape)
+            if len(arr) != n:
+                raise ValueError(f"Tracks: {n} boxes but {len(arr)} values of {name}")
+            return arr
+
+        if n and np.size(self.id) == 0:
+            raise ValueError(f"Tracks: {n} boxes but no ids; every track needs one")
+        self.id = column(self.id, np.int64, 0, "id")
+        self.state = column(self.state, np.int8, _CODE[TrackState.TRACKING], "state")
+        self.score = column(self.score, np.float32, 0.0, "score")
+        self.class_id = column(self.class_id, np.int32, 0, "class_id")
+        self.detection_index = column(self.detection_index, np.int64, -1, "detection_index")
+        self.age = column(self.age, np.int64, 0, "age")
+        self.hits = column(self.hits, np.int64, 0, "hits")
+        self.misses = column(self.misses, np.int64, 0, "misses")
+        self.velocity = column(self.velocity, np.float32, 0.0, "velocity", (2,))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def empty(cls) -> Tracks:
+        """No tracks."""
+        return cls(np.zeros((0, 4), np.float32))
+
+    @staticmethod
+    def codes(states: Iterable[TrackState | str]) -> np.ndarray:
+        """``(N,)`` int8 codes of ``states`` (for the ``state`` column)."""
+        return np.array([_CODE[TrackState(s)] for s in states], np.int8)
+
+    @classmethod
+    def from_tracks(cls, tracks: Iterable[Track]) -> Tracks:
+        """Columns from :class:`Track` rows (e.g. a custom tracker's list)."""
+        rows = list(tracks)
+        if not rows:
+            return cls.empty()
+        return cls(
+            np.stack([np.asarray(t.xyxy, np.float32).reshape(4) for t in rows]),
+            id=[t.id for t in rows],
+            state=cls.codes(t.state for t in rows),
+            score=[t.score for t in rows],
+            class_id=[getattr(t, "class_id", 0) for t in rows],
+            detection_index=[t.detection_index for t in rows],
+            age=[t.age for t in rows],
+            hits=[t.hits for t in rows],
+            misses=[t.misses for t in rows],
+            velocity=np.stack([np.asarray(t.velocity, np.float32).reshape(2) for t in rows]),
+        )
+
+    @classmethod
+    def coerce(cls, tracks: Tracks | Iterable[Track] | None) -> Tracks:
+        """``tracks`` as :class:`Tracks` (a list of :class:`Track` is converted, None is empty)."""
+        if isinstance(tracks, Tracks):
+            return tracks
+        return cls.empty() if tracks is None else cls.from_tracks(tracks)
+
+    # ------------------------------------------------------------------ access
+    def __len__(self) -> int:
+        return len(self.xyxy)
+
+    def __repr__(self) -> str:
+        rows = ", ".join(f"#{i} {STATE_CODES[c].value}" for i, c in
+                         zip(self.id.tolist(), self.state.tolist(), strict=True))
+        return f"Tracks({len(self)}: {rows})"
+
+    def __iter__(self) -> Iterator[Track]:
+        for i in range(len(self.xyxy)):
+            yield self._row(i)
+
+    def _row(self, i: int) -> Track:
+        return Track(
+            int(self.id[i]), STATE_CODES[self.state[i]], self.xyxy[i], self.velocity[i],
+            float(self.score[i]), int(self.age[i]), int(self.hits[i]), int(self.misses[i]),
+            int(self.detection_index[i]), int(self.class_id[i]),
+        )
+
+    def __getitem__(self, index: int | slice | np.ndarray | Sequence[int]) -> Any:
+        if isinstance(index, int | np.integer):
+            n = len(self.xyxy)
+            if not -n <= int(index) < n:
+                raise IndexError(f"Tracks index {index} out of range for {n} tracks")
+            return self._row(int(index) % n)
+        return Tracks(
+            self.xyxy[index], self.id[index], self.state[index], self.score[index],
+            self.class_id[index], self.detection_index[index], self.age[index],
+            self.hits[index], self.misses[index], self.velocity[index],
+        )
+
+    def states(self) -> list[TrackState]:
+        """The state of every track, as :class:`TrackState` values."""
+        return [STATE_CODES[c] for c in self.state.tolist()]
+
+    def in_state(self, *states: TrackState) -> np.ndarray:
+        """``(N,)`` bool: which tracks are in one of ``states``."""
+        return np.isin(self.state, [_CODE[s] for s in states])
+
+    def with_state(self, *states: TrackState) -> Tracks:
+        """The tracks in one of ``states``."""
+        return self[self.in_state(*states)]
+
+    def by_id(self, track_id: int) -> Track | None:
+        """The track with this id, or None."""
+        hit = np.flatnonzero(self.id == track_id)
+        return self._row(int(hit[0])) if len(hit) else None
+
+    @property
+    def centre(self) -> np.ndarray:
+        """``(N, 2)`` box centres."""
+        return 0.5 * (self.xyxy[:, :2] + self.xyxy[:, 2:])
+
+    @property
+    def xywh(self) -> np.ndarray:
+        """Boxes as ``x, y, w, h`` (top-left corner plus size)."""
+        out = self.xyxy.copy()
+        out[:, 2:] -= out[:, :2]
+        return out
+
+    def scaled(self, sx: float, sy: float) -> Tracks:
+        """A copy with boxes and velocities scaled by ``sx`` horizontally and ``sy`` vertically."""
+        scale = np.array([sx, sy, sx, sy], np.float32)
+        return Tracks(self.xyxy * scale, self.id, self.state, self.score, self.class_id,
+                      self.detection_index, self.age, self.hits, self.misses,
+                      self.velocity * scale[:2])
+
+    @staticmethod
+    def concatenate(parts: Sequence[Tracks]) -> Tracks:
+        """Join several track sets into one."""
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return Tracks.empty()
+        cat = np.concatenate
+        return Tracks(
+            cat([p.xyxy for p in parts]), cat([p.id for p in parts]),
+            cat([p.state for p in parts]), cat([p.score for p in parts]),
+            cat([p.class_id for p in parts]), cat([p.detection_index for p in parts]),
+            cat([p.age for p in parts]), cat([p.hits for p in parts]),
+            cat([p.misses for p in parts]), cat([p.velocity for p in parts]),
+        )
 
 
 @dataclass(frozen=True, slots=True)

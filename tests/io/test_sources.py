@@ -22,15 +22,13 @@ import pytest
 
 from livetrack.errors import SourceError
 from livetrack.io import stream as stream_mod
+from livetrack.io.frame_source import Backoff, FrameSource, to_bgr
 from livetrack.io.sources import (
-    Backoff,
-    FrameSource,
     ImageSequenceSource,
     VideoFileSource,
     natural_key,
     open_source,
     parse_value,
-    to_bgr,
 )
 from livetrack.io.stream import LiveSource
 

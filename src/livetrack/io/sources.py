@@ -32,34 +32,28 @@ A network stream that drops is reopened with exponential backoff
 (:class:`Backoff`); when that gives up, ``read()`` raises :class:`SourceError`
 naming the URL.  Live readers are in :mod:`livetrack.io.stream`.
 
-This module implements no paper; the reconnection schedule is the classic
-capped exponential backoff (e.g. Jacobson, "Congestion Avoidance and Control",
-SIGCOMM 1988; RFC 6298 section 5).
+The base class and shared helpers are in :mod:`livetrack.io.frame_source`;
+this module implements no paper.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import glob
-import math
 import os
 import re
-from abc import ABC, abstractmethod
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import cv2
 import numpy as np
 
 from livetrack.errors import ConfigError, SourceError
+from livetrack.io.frame_source import DEFAULT_FPS, Backoff, FrameSource, sane_fps, to_bgr
 from livetrack.textvalues import parse_value
 from livetrack.types import Frame
 
-#: frame rate reported when a source does not know its own
-DEFAULT_FPS = 25.0
 #: file suffixes read as images in folders (case-insensitive)
 IMAGE_EXTENSIONS = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff")
 #: URL schemes opened as live network streams
@@ -69,163 +63,6 @@ _SPEC_HELP = (
     "pass a camera index, a video file, an image folder, a glob such as 'frames/*.png', "
     "an rtsp:// or http(s):// URL, or 'synth'"
 )
-
-
-def to_bgr(image: np.ndarray) -> np.ndarray:
-    """Return ``image`` as ``H x W x 3`` uint8 BGR.
-
-    Gray (``H x W`` or ``H x W x 1``) is replicated, BGRA drops alpha, 16-bit and
-    float images are scaled to 8 bits.
-
-    Parameters
-    ----------
-    image : np.ndarray
-        An image as OpenCV returns it.
-
-    Returns
-    -------
-    np.ndarray
-        A contiguous ``H x W x 3`` uint8 array (``image`` itself when it already is one).
-    """
-    if image.dtype != np.uint8:
-        if image.dtype == np.uint16:
-            image = (image >> 8).astype(np.uint8)
-        elif np.issubdtype(image.dtype, np.floating):
-            scale = 255.0 if float(np.nanmax(image, initial=0.0)) <= 1.0 else 1.0
-            image = np.clip(np.nan_to_num(image) * scale, 0, 255).astype(np.uint8)
-        else:
-            image = np.clip(image, 0, 255).astype(np.uint8)
-    if image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 1):
-        return cv2.cvtColor(image.reshape(image.shape[:2]), cv2.COLOR_GRAY2BGR)
-    if image.ndim == 3 and image.shape[2] == 4:
-        return cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
-    if image.ndim == 3 and image.shape[2] == 3:
-        return np.ascontiguousarray(image)
-    raise ValueError(f"to_bgr: unsupported image shape {image.shape}")
-
-
-def _sane_fps(value: float) -> float | None:
-    """``value`` when it is a plausible frame rate, else ``None``."""
-    return float(value) if math.isfinite(value) and 0.0 < value <= 1000.0 else None
-
-
-@dataclass(frozen=True)
-class Backoff:
-    """Capped exponential backoff for reconnecting a dropped network stream.
-
-    After a drop the reader waits ``initial`` seconds, tries to reopen, and
-    multiplies the wait by ``factor`` (up to ``max_delay``) after each failed try.
-    It gives up when ``timeout`` seconds have passed since the drop or after
-    ``max_attempts`` tries, whichever comes first.
-
-    Parameters
-    ----------
-    initial : float
-        First wait in seconds.
-    max_delay : float
-        Longest wait between two tries, seconds.
-    factor : float
-        Growth of the wait after each failed try.
-    timeout : float or None
-        Give up this many seconds after the drop (``None``: no time limit).
-    max_attempts : int or None
-        Give up after this many failed tries (``None``: no count limit).
-
-    Examples
-    --------
-    >>> Backoff().delays()[:6]
-    [0.5, 1.0, 2.0, 4.0, 8.0, 8.0]
-    """
-
-    initial: float = 0.5
-    max_delay: float = 8.0
-    factor: float = 2.0
-    timeout: float | None = 30.0
-    max_attempts: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.initial < 0 or self.max_delay < self.initial or self.factor < 1.0:
-            raise ValueError(
-                f"Backoff: need 0 <= initial <= max_delay and factor >= 1, got {self}"
-            )
-        if self.timeout is None and self.max_attempts is None:
-            raise ValueError("Backoff: set timeout or max_attempts, otherwise it never gives up")
-
-    def delays(self) -> list[float]:
-        """The planned waits before each try, cut where the limits stop it (without open time)."""
-        out: list[float] = []
-        delay, total = self.initial, 0.0
-        while self.max_attempts is None or len(out) < self.max_attempts:
-            if self.timeout is not None and total >= self.timeout:
-                break
-            step = delay if self.timeout is None else min(delay, self.timeout - total)
-            out.append(step)
-            total += step
-            delay = min(delay * self.factor, self.max_delay)
-        return out
-
-
-class FrameSource(ABC):
-    """A stream of :class:`~livetrack.types.Frame` objects.
-
-    Use it as an iterator (``for frame in source``), call :meth:`read` until it
-    returns ``None``, and close it (or use ``with``).
-
-    Attributes
-    ----------
-    name : str
-        The spec it was opened from.
-    fps : float
-        Frame rate (``25`` when the source does not say).
-    size : tuple of int or None
-        ``(width, height)`` of the frames.
-    frame_count : int or None
-        Number of frames; ``None`` for live sources.  For video files this is
-        the container's figure until the end is reached, then the exact count.
-    is_live : bool
-        ``True`` for cameras and network streams (frames may be dropped).
-    error : str or None
-        Why the source ended early, when it did (see the module notes).
-    """
-
-    name: str
-    fps: float = DEFAULT_FPS
-    size: tuple[int, int] | None = None
-    frame_count: int | None = None
-    is_live: bool = False
-    error: str | None = None
-
-    @abstractmethod
-    def read(self) -> Frame | None:
-        """Return the next frame, or ``None`` at the end (or after :meth:`close`)."""
-
-    @abstractmethod
-    def close(self) -> None:
-        """Release the underlying device or file; safe to call twice."""
-
-    def __iter__(self) -> Iterator[Frame]:
-        while True:
-            frame = self.read()
-            if frame is None:
-                return
-            yield frame
-
-    def __enter__(self) -> FrameSource:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
-
-    def __repr__(self) -> str:
-        return (
-            f"{type(self).__name__}(name={self.name!r}, fps={self.fps:g}, size={self.size}, "
-            f"frame_count={self.frame_count}, is_live={self.is_live})"
-        )
 
 
 class VideoFileSource(FrameSource):
@@ -281,7 +118,7 @@ class VideoFileSource(FrameSource):
         self._pending = self._open()
         self.size = (int(self._pending.shape[1]), int(self._pending.shape[0]))
         self.frame_count = self._claimed
-        self.fps = fps if fps is not None else (_sane_fps(self._cap.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS)
+        self.fps = fps if fps is not None else (sane_fps(self._cap.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS)
 
     def _open(self) -> np.ndarray:
         """(Re)open the capture and decode its first frame."""

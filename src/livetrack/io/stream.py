@@ -37,7 +37,7 @@ import cv2
 import numpy as np
 
 from livetrack.errors import SourceError
-from livetrack.io.sources import DEFAULT_FPS, Backoff, FrameSource, _sane_fps, to_bgr
+from livetrack.io.frame_source import DEFAULT_FPS, Backoff, FrameSource, sane_fps, to_bgr
 from livetrack.types import Frame
 
 
@@ -130,7 +130,7 @@ class LiveSource(FrameSource):
         if not ok or image is None:
             cap.release()
             raise SourceError(f"{label}: opened but delivered no frame; {hint}")
-        self.fps = _sane_fps(cap.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS
+        self.fps = sane_fps(cap.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS
         self.size = (int(image.shape[1]), int(image.shape[0]))
         self._t0 = time.monotonic()
         self._push(image)

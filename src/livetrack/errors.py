@@ -26,3 +26,7 @@ class ModelError(LivetrackError):
 
 class DatasetError(LivetrackError):
     """A benchmark dataset folder is missing files or has malformed ground truth."""
+
+
+class OutputError(LivetrackError):
+    """An output cannot be written (folder not writable, disk full, read-only file system)."""

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from livetrack.errors import DatasetError
+from livetrack.errors import DatasetError, OutputError
 from livetrack.io.mot import (
     MOT15_SEQINFO,
     MotTrackWriter,
@@ -145,8 +145,8 @@ def test_write_is_atomic_on_failure(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise OSError("disk full")
 
-    monkeypatch.setattr("livetrack.io.mot.os.replace", boom)
-    with pytest.raises(OSError):
+    monkeypatch.setattr("livetrack.io.files.os.replace", boom)
+    with pytest.raises(OutputError, match=r"t\.txt: cannot write the tracks file \(disk full\)"):
         write_mot_tracks(target, [(1, 1, 0, 0, 2, 2, 1), (2, 1, 0, 0, 2, 2, 1)])
     assert target.read_text() == before
     assert [f.name for f in tmp_path.iterdir()] == ["t.txt"]

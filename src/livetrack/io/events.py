@@ -1,29 +1,27 @@
-"""JSON-lines event log: one JSON object per :class:`livetrack.types.Event`, flushed per frame.
+"""The JSON-lines event format: one JSON object per :class:`livetrack.types.Event`.
 
 Each line is ``{"kind": ..., "frame": ..., "timestamp": ..., "track_id": ...,
 "data": {...}}`` with ``frame`` the 0-based frame index of the event (as in
 :class:`livetrack.types.Frame`; MOTChallenge files count from 1) and ``data``
 the event's extra fields (numpy arrays become lists).  The format is JSON Lines
-(https://jsonlines.org): the file is appended and flushed after every frame, so
-whatever a crash or Ctrl-C leaves behind is a valid log of every frame written
-so far.  This module implements no paper.
+(https://jsonlines.org).  This module converts and reads events; the writer is
+the pipeline sink :class:`livetrack.io.sinks.EventLog`, which appends and
+flushes after every frame.  This module implements no paper.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from enum import Enum
 from pathlib import Path
-from types import TracebackType
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
-from livetrack.errors import DatasetError, SourceError
-from livetrack.io.sinks import ensure_dir
-from livetrack.types import Detections, Event, Frame, Track
+from livetrack.errors import DatasetError
+from livetrack.types import Event
 
 
 def _clean(value: Any) -> Any:
@@ -69,98 +67,6 @@ def event_from_dict(record: dict[str, Any]) -> Event:
         track_id=int(record.get("track_id", -1)),
         data=dict(record.get("data") or {}),
     )
-
-
-class EventLog:
-    """Stream events to a JSON-lines file; also a pipeline sink.
-
-    Parameters
-    ----------
-    path : str or Path
-        The ``.jsonl`` file (its folder is created; an existing file is replaced).
-
-    Attributes
-    ----------
-    path : Path
-        The log file.
-    count : int
-        Events written so far.
-    counts : dict[str, int]
-        Events written so far per kind.
-
-    Raises
-    ------
-    SourceError
-        When the file cannot be created or written (names the path).
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> path = os.path.join(tempfile.mkdtemp(), "events.jsonl")
-    >>> with EventLog(path) as log:
-    ...     log.log([Event("track_started", 3, 0.12, 1, {"box": [0, 0, 4, 4]})])
-    >>> [e.kind for e in read_events(path)]
-    ['track_started']
-    """
-
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        ensure_dir(self.path.parent)
-        try:
-            self._file: IO[str] | None = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
-        except OSError as exc:
-            raise SourceError(
-                f"{self.path}: cannot create the event log ({exc.strerror or exc}); "
-                "choose another --out folder"
-            ) from None
-        self.count = 0
-        self.counts: dict[str, int] = {}
-
-    def log(self, events: Iterable[Event]) -> None:
-        """Append ``events`` (one line each) and flush the file."""
-        if self._file is None:
-            raise SourceError(f"{self.path}: the event log is closed; open a new EventLog")
-        lines = []
-        for event in events:
-            lines.append(json.dumps(event_to_dict(event), allow_nan=False))
-            self.count += 1
-            self.counts[event.kind] = self.counts.get(event.kind, 0) + 1
-        try:
-            if lines:
-                self._file.write("\n".join(lines) + "\n")
-            self._file.flush()
-        except OSError as exc:
-            raise SourceError(
-                f"{self.path}: cannot write the event log ({exc.strerror or exc}); "
-                "check free disk space"
-            ) from None
-
-    def write(
-        self, frame: Frame, detections: Detections, tracks: list[Track], events: list[Event]
-    ) -> None:
-        """Pipeline sink interface: log this frame's events (flushed)."""
-        self.log(events)
-
-    def write_events(self, events: Iterable[Event]) -> None:
-        """Pipeline end-of-stream hook: log events that belong to no frame (flushed)."""
-        self.log(events)
-
-    def close(self) -> None:
-        """Flush and close the file (idempotent)."""
-        if self._file is not None:
-            self._file.close()
-            self._file = None
-
-    def __enter__(self) -> EventLog:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def iter_events(path: str | Path) -> Iterator[Event]:

@@ -15,7 +15,8 @@ boxes are ``xyxy`` float pixels, so readers convert ``x, y, w, h`` to
 Readers validate every line and raise :class:`~livetrack.errors.DatasetError`
 with the file, the 1-based line number and the fix; an empty file is an empty
 result.  :func:`write_mot_tracks` writes atomically (temporary file, then
-``os.replace``); :class:`MotTrackWriter` streams a live run one frame at a time.
+``os.replace``); :class:`MotTrackWriter` streams a live run one frame at a time,
+whole lines only (:mod:`livetrack.io.files`).
 
 A sequence folder in the MOTChallenge layout holds ``gt/gt.txt``, ``det/det.txt``
 and usually ``seqinfo.ini`` (``imWidth``, ``imHeight``, ``seqLength``);
@@ -26,7 +27,6 @@ from __future__ import annotations
 
 import configparser
 import os
-import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 
 from livetrack.errors import DatasetError
-from livetrack.types import Detections, Track
+from livetrack.io.files import LineWriter, atomic_path
+from livetrack.types import Detections, Track, Tracks
 
 #: Image size and length of the MOT15 training sequences whose detections are in the shared
 #: data (from their ``seqinfo.ini`` files), used when a sequence folder has no ``seqinfo.ini``.
@@ -335,8 +336,11 @@ def read_mot_tracks(path: str | Path) -> dict[int, MotBoxes]:
 # --------------------------------------------------------------------------- writing
 
 
-def track_rows(frame: int, tracks: Iterable[Track]) -> list[Row]:
+def track_rows(frame: int, tracks: Tracks | Iterable[Track]) -> list[Row] | np.ndarray:
     """Rows ``frame, id, x, y, w, h, score`` of the tracks reported for one 1-based frame.
+
+    A :class:`~livetrack.types.Tracks` gives an ``(N, 7)`` float64 array (no
+    per-track Python work), an iterable of :class:`Track` a list of tuples.
 
     Examples
     --------
@@ -344,7 +348,13 @@ def track_rows(frame: int, tracks: Iterable[Track]) -> list[Row]:
     >>> t = Track(3, TrackState.TRACKING, np.array([10, 20, 40, 60], np.float32), np.zeros(2), 0.5)
     >>> track_rows(1, [t])
     [(1, 3, 10.0, 20.0, 30.0, 40.0, 0.5)]
+    >>> track_rows(1, Tracks.from_tracks([t])).tolist()
+    [[1.0, 3.0, 10.0, 20.0, 30.0, 40.0, 0.5]]
     """
+    if isinstance(tracks, Tracks):
+        xywh = tracks.xywh.astype(np.float64)
+        return np.column_stack([np.full(len(tracks), float(frame)), tracks.id.astype(np.float64),
+                                xywh, tracks.score.astype(np.float64)])
     out: list[Row] = []
     for t in tracks:
         x1, y1, x2, y2 = (float(v) for v in np.asarray(t.xyxy, np.float64).reshape(4))
@@ -390,14 +400,11 @@ def mot_rows_array(rows: Iterable[Sequence[float]] | np.ndarray, where: str = "r
     return arr
 
 
-def _format(arr: np.ndarray) -> str:
-    if not len(arr):
-        return ""
-    lines = [
-        f"{int(r[0])},{int(r[1])},{r[2]:.3f},{r[3]:.3f},{r[4]:.3f},{r[5]:.3f},{r[6]:.6g},-1,-1,-1\n"
-        for r in arr
+def _lines(arr: np.ndarray) -> list[str]:
+    return [
+        f"{int(r[0])},{int(r[1])},{r[2]:.3f},{r[3]:.3f},{r[4]:.3f},{r[5]:.3f},{r[6]:.6g},-1,-1,-1"
+        for r in arr.tolist()
     ]
-    return "".join(lines)
 
 
 def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndarray) -> Path:
@@ -428,22 +435,11 @@ def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndar
     arr = mot_rows_array(rows, f"writing {p}")
     if len(arr):
         arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    except OSError as exc:
-        raise DatasetError(
-            f"{p}: cannot write the tracks file ({exc.strerror or exc}); choose another path"
-        ) from None
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(_format(arr))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    text = "".join(line + "\n" for line in _lines(arr))
+    with atomic_path(p, "tracks file") as tmp, open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
     return p
 
 
@@ -473,37 +469,28 @@ class MotTrackWriter:
         self.path = Path(path)
         self.rows_written = 0
         self.last_frame = 0
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._file = open(self.path, "w")  # noqa: SIM115 - closed by close()/__exit__
-        except OSError as exc:
-            raise DatasetError(
-                f"{self.path}: cannot write the tracks file ({exc.strerror or exc}); "
-                "choose another path"
-            ) from None
+        self._writer = LineWriter(self.path, "tracks file")
 
-    def write(self, frame: int, tracks: Iterable[Track]) -> None:
-        """Append the tracks reported for 1-based ``frame`` and flush."""
+    def write(self, frame: int, tracks: Tracks | Iterable[Track]) -> None:
+        """Append the tracks reported for 1-based ``frame``."""
         self.write_rows(track_rows(frame, tracks))
 
     def write_rows(self, rows: Iterable[Sequence[float]] | np.ndarray) -> None:
-        """Append rows ``frame, id, x, y, w, h, score`` and flush."""
-        if self._file.closed:
+        """Append rows ``frame, id, x, y, w, h, score`` (whole lines, one write)."""
+        if self._writer.closed:
             raise DatasetError(
                 f"{self.path}: the track writer is closed; open a new MotTrackWriter"
             )
         arr = mot_rows_array(rows, f"writing {self.path}")
         if not len(arr):
             return
-        self._file.write(_format(arr))
-        self._file.flush()
+        self._writer.write_lines(_lines(arr))
         self.rows_written += len(arr)
         self.last_frame = max(self.last_frame, int(arr[:, 0].max()))
 
     def close(self) -> None:
-        """Flush and close the file (idempotent)."""
-        if not self._file.closed:
-            self._file.close()
+        """Close the file (idempotent)."""
+        self._writer.close()
 
     def __enter__(self) -> MotTrackWriter:
         return self

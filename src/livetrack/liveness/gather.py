@@ -10,17 +10,14 @@ videos can share a folder and a re-run replaces its own crops only.
 
 from __future__ import annotations
 
-import os
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
-
 from livetrack.detect.faces import FaceDetector, build_face_detector, crop_face, largest_face
-from livetrack.errors import ConfigError, SourceError
-from livetrack.io.sinks import ensure_dir
+from livetrack.errors import ConfigError
+from livetrack.io.files import atomic_write_image, ensure_dir
 from livetrack.io.sources import open_source
 from livetrack.liveness.model import LABELS
 
@@ -120,7 +117,7 @@ def gather_faces(
                 best = largest_face(faces)
                 if best is not None:
                     crop = crop_face(frame.image, faces.xyxy[best], margin=margin)
-                    _write_png(folder / f"{stem}_{index:06d}.png", crop)
+                    atomic_write_image(folder / f"{stem}_{index:06d}.png", crop, "face crop")
                     written += 1
             if on_frame is not None:
                 on_frame(index, written)
@@ -128,10 +125,3 @@ def gather_faces(
                 break
         error = frames_in.error
     return GatherSummary(str(source), label, str(folder), frames, examined, written, error)
-
-
-def _write_png(path: Path, image) -> None:
-    tmp = path.with_name(f".{path.name}")
-    if not cv2.imwrite(str(tmp), image):
-        raise SourceError(f"{path}: could not write the face crop; check free disk space")
-    os.replace(tmp, path)

@@ -35,8 +35,6 @@ from __future__ import annotations
 
 import copy
 import io
-import os
-import tempfile
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -48,6 +46,7 @@ import cv2
 import numpy as np
 
 from livetrack.errors import ConfigError, DatasetError, ModelError
+from livetrack.io.files import atomic_path
 from livetrack.liveness.model import FAKE, LABELS, REAL, LivenessClassifier
 
 #: Per-channel mean subtracted after scaling to [0, 1], in RGB order (ImageNet statistics).
@@ -562,7 +561,7 @@ def plot_history(history: TrainHistory, path: str | Path) -> Path:
 
     The figure is drawn with matplotlib's Agg canvas (no global backend
     switch) and written atomically: a temporary file beside ``path`` is renamed
-    over it with ``os.replace``.
+    over it (:func:`livetrack.io.files.atomic_path`).
 
     Parameters
     ----------
@@ -608,18 +607,6 @@ def plot_history(history: TrainHistory, path: str | Path) -> Path:
         ax.legend()
     ax_acc.set_ylim(-0.02, 1.02)
     fig.tight_layout()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot write the plot ({exc.strerror}); choose a writable "
-                          "path") from exc
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png")
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a plot is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path, "plot") as tmp:
+        fig.savefig(tmp, format="png")
     return path

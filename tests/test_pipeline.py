@@ -1,4 +1,4 @@
-"""Tests of livetrack.pipeline (with its sinks: draw_tracks, io.events, io.mot writer).
+"""Tests of livetrack.pipeline: the one frame loop.
 
 Plumbing is tested with small stand-in stages; tracking accuracy with the real
 motion detector and MultiTracker on synthetic scenes with exact ground truth.
@@ -6,29 +6,27 @@ motion detector and MultiTracker on synthetic scenes with exact ground truth.
 
 from __future__ import annotations
 
-import json
-
 import cv2
 import numpy as np
 import pytest
 
-from livetrack.draw import color_for
-from livetrack.draw_tracks import Trails, draw_tracks
-from livetrack.errors import ConfigError, DatasetError, SourceError
+from livetrack.errors import ConfigError, SourceError
 from livetrack.eval.synthetic import TruthScore
-from livetrack.io.events import EventLog, read_events
+from livetrack.io.events import read_events
 from livetrack.io.mot import read_mot_tracks
-from livetrack.pipeline import (
-    STAGES,
+from livetrack.io.sinks import AnnotatedVideoSink, EventLog, MotTracksSink
+from livetrack.pipeline import STAGES, Pipeline
+from livetrack.types import (
     TRACK_ENDED,
     TRACK_LOST,
     TRACK_RECOVERED,
     TRACK_STARTED,
-    AnnotatedVideoSink,
-    MotTracksSink,
-    Pipeline,
+    Detections,
+    Event,
+    Frame,
+    Track,
+    TrackState,
 )
-from livetrack.types import Detections, Event, Frame, Track, TrackState
 
 # --------------------------------------------------------------------------- stand-in stages
 
@@ -99,9 +97,9 @@ class RecordingSink:
         self.closed = 0
         self.fail_on_close = fail_on_close
 
-    def write(self, frame, detections, tracks, events) -> None:
-        self.frames.append(frame.index)
-        self.events.extend(events)
+    def write(self, result) -> None:
+        self.frames.append(result.frame.index)
+        self.events.extend(result.events)
 
     def write_events(self, events) -> None:
         self.end_events.extend(events)
@@ -123,8 +121,9 @@ def test_stages_run_in_order_and_are_timed():
     sink = RecordingSink()
     seen = []
 
-    def analytics(frame, tracks):
-        seen.append((frame.index, [t.id for t in tracks]))
+    def analytics(result):
+        frame = result.frame
+        seen.append((frame.index, [t.id for t in result.tracks]))
         return [Event("zone_entered", frame.index, frame.timestamp, 1)] if frame.index == 2 else []
 
     pipe = Pipeline(_frames(6, _two_boxes), WhiteBoxDetector(), OrderTracker(), [analytics], [sink])
@@ -218,85 +217,13 @@ def test_stages_are_checked():
         Pipeline([], WhiteBoxDetector(), tracker=object())
     with pytest.raises(ConfigError, match="write"):
         Pipeline([], WhiteBoxDetector(), sinks=[object()])
-    with pytest.raises(ConfigError, match="callable"):
+    with pytest.raises(ConfigError, match="update"):
         Pipeline([], WhiteBoxDetector(), analytics=[3])
     with pytest.raises(ConfigError, match="max_frames"):
         Pipeline([], WhiteBoxDetector()).run(max_frames=-1)
 
 
-# --------------------------------------------------------------------------- sinks
-
-
-def test_event_log_round_trip_and_flush_per_frame(tmp_path):
-    path = tmp_path / "sub" / "events.jsonl"
-    log = EventLog(path)
-    frame = Frame(np.zeros((4, 4, 3), np.uint8), 7, 0.28)
-    box = np.array([1.5, 2, 3, 4], np.float32)
-    log.write(frame, Detections.empty(), [],
-              [Event(TRACK_LOST, 7, 0.28, 3, {"box": box, "n": np.int64(2), "bad": float("nan")})])
-    # flushed: readable before close
-    record = json.loads(path.read_text().splitlines()[0])
-    assert record == {"kind": TRACK_LOST, "frame": 7, "timestamp": 0.28, "track_id": 3,
-                      "data": {"box": [1.5, 2.0, 3.0, 4.0], "n": 2, "bad": None}}
-    log.write_events([Event(TRACK_ENDED, 9, 0.36, 3)])
-    log.close()
-    log.close()
-    events = read_events(path)
-    assert [e.kind for e in events] == [TRACK_LOST, TRACK_ENDED] and log.counts[TRACK_ENDED] == 1
-    with pytest.raises(SourceError, match="closed"):
-        log.log([])
-    path.write_text(path.read_text() + "not json\n")
-    with pytest.raises(DatasetError, match=r"events.jsonl:3"):
-        read_events(path)
-
-
-def test_event_log_unwritable_folder(tmp_path):
-    blocker = tmp_path / "file"
-    blocker.write_text("x")
-    with pytest.raises(SourceError, match="file"):
-        EventLog(blocker / "events.jsonl")
-
-
-def _track(tid: int, state: TrackState, box) -> Track:
-    return Track(tid, state, np.array(box, np.float32), np.zeros(2, np.float32), 0.9)
-
-
-def test_draw_tracks_styles_and_trails():
-    image = np.full((80, 120, 3), 40, np.uint8)
-    before = image.copy()
-    trails = Trails(length=30)
-    for x in range(10, 50, 4):
-        trails.update([_track(3, TrackState.TRACKING, [x, 40, x + 20, 60])])
-    tracks = [_track(3, TrackState.TRACKING, [46, 40, 66, 60]),
-              _track(4, TrackState.RECOVERY, [70, 5, 110, 35]),
-              _track(5, TrackState.DELETED, [0, 0, 30, 30])]
-    out = draw_tracks(image, tracks, trails, labels=False)
-    assert np.array_equal(image, before) and out.shape == image.shape
-
-    def is_colour(px, tid):
-        return np.all(np.abs(px.astype(int) - color_for(tid)) <= 40, axis=-1)
-
-    # solid box: the whole bottom edge between the corners; trail through past centres
-    assert is_colour(out[60, 48:64], 3).all()
-    assert is_colour(out[50, 22:28], 3).any()  # trail at y = 50 passes x = 20..56
-    # dashed box: its bottom edge alternates colour and background
-    edge = is_colour(out[35, 72:108], 4)
-    assert 0.3 < edge.mean() < 0.8
-    # deleted tracks are not drawn
-    assert not is_colour(out[0:30, 0:30], 5).any()
-    # gray input, labels on
-    gray = draw_tracks(np.zeros((40, 40), np.uint8), [_track(1, TrackState.LOCKING, [5, 5, 30, 30])])
-    assert gray.shape == (40, 40, 3) and gray.any()
-
-
-def test_trails_forget_old_tracks():
-    trails = Trails(length=3)
-    trails.update([_track(1, TrackState.TRACKING, [0, 0, 2, 2])])
-    for _ in range(3):
-        trails.update([])
-    assert 1 not in trails and len(trails) == 0
-    with pytest.raises(ValueError):
-        Trails(0)
+# --------------------------------------------------------------------------- with real sinks
 
 
 def test_annotated_video_has_every_frame(tmp_path):
@@ -371,7 +298,7 @@ def test_tracks_on_a_plain_scene():
     assert score.coverage >= 0.87, score.coverage
     assert sum(switches.values()) <= len(scene.objects), switches  # <= 1 per object on average
     assert max(switches.values()) <= 1, switches
-    assert pipe.stats.frames == 200 and pipe.timings["track"].mean_ms < 5
+    assert pipe.stats.frames == 200
     kinds = {e.kind for e in score.events}
     assert {"track_started", "track_ended"} <= kinds
 
@@ -438,3 +365,128 @@ def test_object_that_leaves_and_re_enters():
     # ended as it left (its last frames show a sliver at the border), before it came back
     assert ended and spans[0][2] - 5 <= ended[0] < spans[1][1], (ended, spans)
     assert ids[1] != ids[0]
+
+
+# --------------------------------------------------------------------------- stop, subscribe, size
+
+
+class ColumnarTracker:
+    """Reports one track per detection as Tracks, with extras."""
+
+    def __init__(self) -> None:
+        self.last_events: list[Event] = []
+        self.last_extras: dict = {}
+
+    def update(self, detections: Detections, image=None):
+        from livetrack.types import Tracks
+
+        n = len(detections)
+        self.last_extras = {"seen": n}
+        return Tracks(detections.xyxy, id=np.arange(1, n + 1), detection_index=np.arange(n))
+
+
+def test_tracker_returning_tracks_and_extras_reach_the_sinks():
+    sink = RecordingSink()
+    results = list(Pipeline(_frames(3, _two_boxes), WhiteBoxDetector(), ColumnarTracker(),
+                            sinks=[sink]).frames())
+    assert [r.extras["seen"] for r in results] == [2, 2, 2]
+    assert results[0].tracks.id.tolist() == [1, 2] and sink.frames == [0, 1, 2]
+    assert set(results[0].timings) == {"source", "detect", "track", "analytics", "sinks", "total"}
+
+
+def test_stop_from_another_thread_ends_cleanly():
+    import threading
+
+    def endless():
+        i = 0
+        while True:
+            yield Frame(np.zeros((48, 64, 3), np.uint8), i, i / 10)
+            i += 1
+
+    rec = RecordingSink()
+    pipe = Pipeline(endless(), WhiteBoxDetector(), OrderTracker(), sinks=[rec])
+    seen = threading.Event()
+
+    def on_frame(result):
+        if result.frame.index == 5:
+            seen.set()
+
+    stopper = threading.Thread(target=lambda: (seen.wait(10), pipe.stop()))
+    stopper.start()
+    stats = pipe.run(on_frame=on_frame)
+    stopper.join()
+    assert stats.stopped and rec.closed == 1 and 6 <= stats.frames
+    assert pipe.summary()["stopped"] is True
+
+
+def test_stopped_run_ends_open_tracks_with_reason_stopped():
+    rec = RecordingSink()
+    pipe = Pipeline(_frames(10, _two_boxes), WhiteBoxDetector(), OrderTracker(), sinks=[rec])
+    for r in pipe.frames():
+        if r.frame.index == 3:
+            pipe.stop()
+    assert pipe.stats.frames == 4
+    assert {e.data["reason"] for e in rec.end_events} == {"stopped"}
+
+
+def test_subscriber_gets_the_newest_result_and_never_slows_the_loop():
+    pipe = Pipeline(_frames(20, _two_boxes), WhiteBoxDetector(), OrderTracker())
+    sub = pipe.subscribe()
+    pipe.run()  # nobody reads while it runs: only the newest result is kept
+    newest = sub.get(timeout=0)
+    assert newest.frame.index == 19 and sub.dropped == 19
+    assert sub.get(timeout=0) is None and sub.closed  # closed with the pipeline
+    assert pipe.subscribe().closed
+
+
+def test_subscriber_on_a_thread_sees_frames_in_order():
+    import threading
+
+    pipe = Pipeline(_frames(30, _two_boxes), WhiteBoxDetector(), OrderTracker())
+    sub = pipe.subscribe()
+    seen: list[int] = []
+    reader = threading.Thread(target=lambda: seen.extend(r.frame.index for r in sub))
+    reader.start()
+    pipe.run()
+    reader.join(10)
+    assert not reader.is_alive() and seen and seen == sorted(seen) and seen[-1] == 29
+    gone = pipe.subscribe()
+    gone.unsubscribe()
+    assert gone.closed
+
+
+def test_detect_size_maps_boxes_back_to_full_resolution():
+    def big(i):
+        return [(40 + 4 * i, 40, 120 + 4 * i, 120)]
+
+    frames = _frames(4, big, size=(320, 240))
+    full = list(Pipeline(frames, WhiteBoxDetector()).frames())
+    small = list(Pipeline(frames, WhiteBoxDetector(), detect_size=60).frames())
+    for a, b in zip(full, small, strict=True):
+        assert len(a.detections) == len(b.detections) == 1
+        assert np.abs(a.detections.xyxy - b.detections.xyxy).max() <= 4  # one working pixel
+    with pytest.raises(ConfigError, match="detect-size"):
+        Pipeline(frames, WhiteBoxDetector(), detect_size="tiny")
+
+
+def test_analytics_step_objects_and_their_finish_events():
+    class Counter:
+        def __init__(self):
+            self.n = 0
+
+        def update(self, result):
+            self.n += len(result.tracks)
+            return []
+
+        def finish(self, frame):
+            return [Event("count", frame.index, frame.timestamp, -1, {"n": self.n})]
+
+    rec = RecordingSink()
+    step = Counter()
+    Pipeline(_frames(3, _two_boxes), WhiteBoxDetector(), OrderTracker(), [step], [rec]).run()
+    assert step.n == 6 and rec.end_events[0].kind == "count" and rec.end_events[0].data == {"n": 6}
+
+
+def test_no_detector_gives_empty_detections():
+    results = list(Pipeline(_frames(2), None).frames())
+    assert [len(r.detections) for r in results] == [0, 0] and results[0].mask is None

@@ -1,55 +1,71 @@
-"""The main job: frame source -> detector -> multi-object tracker -> analytics -> sinks.
+"""The one frame loop: frame source -> detector -> tracker -> analytics -> sinks.
 
 :class:`Pipeline` composes the stages of ``../shared/DESIGN.md`` ("What flows
-through the system") and is what ``livetrack run``, the dashboard and batch
-runs call.  No stage knows which stage feeds it: a *source* is any iterable of
-:class:`~livetrack.types.Frame`; a *detector* anything with ``detect(image) ->
-Detections`` (e.g. :class:`livetrack.detect.motion.MotionDetector`); a *tracker*
-anything with ``update(detections, image) -> list[Track]`` (e.g.
-:class:`livetrack.track.multi.MultiTracker`) that may describe its lifecycle
-changes in ``last_events``; an *analytics* step any callable ``(frame, tracks)
--> list[Event]``; a *sink* anything with ``write(frame, detections, tracks,
-events)`` and ``close()``.
+through the system") and is what every job runs: ``livetrack run``, ``detect``,
+``track``, ``liveness run``, the demo, the dashboard and batch runs.  No stage
+knows which stage feeds it:
 
-The pipeline times every stage (:attr:`Pipeline.timings`: mean milliseconds
-and frames per second per stage) and closes every sink in a ``finally`` block,
-so an error or Ctrl-C leaves valid partial outputs.  The track lifecycle
-(locking, tracking, recovery, deletion) is that of the seed thesis, section 3.2;
-its events are ``track_started``, ``track_lost`` (entered recovery),
+- a *source* is any iterable of :class:`~livetrack.types.Frame` (a
+  :class:`~livetrack.io.frame_source.FrameSource`, ``SyntheticScene.frames()``);
+- a *detector* anything with ``detect(image) -> Detections`` (motion, colour
+  rules, faces); if it has a ``last_mask`` attribute, the mask travels with the
+  frame's result;
+- a *tracker* anything with ``update(detections, image) -> Tracks`` (a list of
+  :class:`~livetrack.types.Track` is accepted too) that may describe its
+  lifecycle changes in ``last_events``: the multi-object tracker, or the
+  single-target machine through :class:`~livetrack.track.target.TargetStage`;
+  a tracker's ``last_extras`` dict, when it has one, is copied into the frame
+  result's ``extras``;
+- an *analytics step* anything with ``update(result) -> list[Event]`` (or a
+  plain function of the :class:`~livetrack.types.FrameResult`); it may define
+  ``finish(frame) -> list[Event]`` for events owed at the end of the stream;
+- a *sink* anything with ``write(result)`` and ``close()``
+  (:mod:`livetrack.io.sinks`).
+
+Every frame becomes one :class:`~livetrack.types.FrameResult` (detections,
+tracks, events, mask, per-stage milliseconds) that each sink writes and each
+subscriber (:meth:`Pipeline.subscribe`, a newest-only hand-off) may read from
+another thread.  ``detect_size`` runs the detector on a downscaled copy of the
+frame (:class:`~livetrack.detect.scaled.ScaledDetector`); everything after it
+stays in full-resolution pixels.  The pipeline times every stage
+(:attr:`Pipeline.timings`), can be stopped from another thread
+(:meth:`Pipeline.stop`), and closes every sink in a ``finally`` block, so an
+error or Ctrl-C leaves valid partial outputs.  The track lifecycle (locking,
+tracking, recovery, deletion) is that of the seed thesis, section 3.2; its
+events are ``track_started``, ``track_lost`` (entered recovery),
 ``track_recovered`` and ``track_ended``.
-
-The module also holds the sink adapters of ``livetrack run``:
-:class:`AnnotatedVideoSink` (boxes, ids, trails) and :class:`MotTracksSink`
-(MOTChallenge ``tracks.txt``); the JSON-lines event log is
-:class:`livetrack.io.events.EventLog`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-import cv2
 import numpy as np
 
-from livetrack.draw import draw_caption
-from livetrack.draw_tracks import DEFAULT_TRAIL_LENGTH, Trails, draw_tracks
 from livetrack.errors import ConfigError
-from livetrack.io.sinks import VideoSink
-from livetrack.types import Detections, Event, Frame, Track, TrackState
+from livetrack.handoff import Subscription
+from livetrack.io.sinks.base import Sink, has_end_events
+from livetrack.types import (
+    TRACK_ENDED,
+    TRACK_LOST,
+    TRACK_RECOVERED,
+    TRACK_STARTED,
+    Detections,
+    Event,
+    Frame,
+    FrameResult,
+    Track,
+    Tracks,
+    TrackState,
+)
 
 #: the timed stages, in order (``"total"`` is the whole frame, source read included)
 STAGES = ("source", "detect", "track", "analytics", "sinks")
-
-#: lifecycle event kinds
-TRACK_STARTED = "track_started"
-TRACK_LOST = "track_lost"
-TRACK_RECOVERED = "track_recovered"
-TRACK_ENDED = "track_ended"
 
 
 # --------------------------------------------------------------------------- protocols
@@ -64,25 +80,26 @@ class Detector(Protocol):
 
 @runtime_checkable
 class Tracker(Protocol):
-    """A multi-object tracker: ``update(detections, image) -> tracks to report``."""
+    """A tracker: ``update(detections, image) -> Tracks`` (or a list of :class:`Track`)."""
 
-    def update(self, detections: Detections, image: np.ndarray | None = None) -> list[Track]: ...
+    def update(self, detections: Detections, image: np.ndarray | None = None) -> Tracks: ...
 
 
 @runtime_checkable
-class Sink(Protocol):
-    """A pipeline output.  It may also define ``write_events(events)`` for end-of-stream
-    events, which belong to no frame."""
+class AnalyticsStep(Protocol):
+    """An analytics step: ``update(result) -> events``; ``finish(frame)`` is optional."""
 
-    def write(
-        self, frame: Frame, detections: Detections, tracks: list[Track], events: list[Event]
-    ) -> None: ...
-
-    def close(self) -> None: ...
+    def update(self, result: FrameResult) -> list[Event]: ...
 
 
-#: an analytics step: ``(frame, tracks) -> events``
-Analytics = Callable[[Frame, list[Track]], list[Event]]
+class _FunctionStep:
+    """A plain function ``f(result) -> events`` as an analytics step."""
+
+    def __init__(self, fn: Callable[[FrameResult], Iterable[Event]]) -> None:
+        self.fn = fn
+
+    def update(self, result: FrameResult) -> list[Event]:
+        return list(self.fn(result) or ())
 
 
 # --------------------------------------------------------------------------- results
@@ -103,6 +120,11 @@ class StageTiming:
     calls: int = 0
     total_s: float = 0.0
 
+    def add(self, seconds: float) -> None:
+        """Count one more frame that took ``seconds``."""
+        self.calls += 1
+        self.total_s += seconds
+
     @property
     def mean_ms(self) -> float:
         """Mean milliseconds per frame (0 before the first frame)."""
@@ -116,16 +138,6 @@ class StageTiming:
     def as_dict(self) -> dict[str, float]:
         """``{"calls", "mean_ms", "fps"}`` for summaries."""
         return {"calls": self.calls, "mean_ms": round(self.mean_ms, 4), "fps": round(self.fps, 2)}
-
-
-@dataclass
-class FrameResult:
-    """What the pipeline made of one frame."""
-
-    frame: Frame
-    detections: Detections
-    tracks: list[Track]
-    events: list[Event]
 
 
 @dataclass
@@ -144,6 +156,8 @@ class RunStats:
         Events per kind (end-of-stream ``track_ended`` included).
     seconds : float
         Wall-clock duration of the run.
+    stopped : bool
+        The run ended because :meth:`Pipeline.stop` was called.
     """
 
     frames: int = 0
@@ -151,11 +165,17 @@ class RunStats:
     track_ids: set[int] = field(default_factory=set)
     events: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
+    stopped: bool = False
 
     @property
     def fps(self) -> float:
         """Overall frames per second (every stage, source included)."""
         return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+    def count(self, events: Iterable[Event]) -> None:
+        """Add ``events`` to the per-kind counts."""
+        for e in events:
+            self.events[e.kind] = self.events.get(e.kind, 0) + 1
 
 
 # --------------------------------------------------------------------------- lifecycle
@@ -168,44 +188,47 @@ class _Lifecycle:
     id starts, an id that stops being reported (or turns ``RECOVERY``) is lost, a
     lost id that is reported ``TRACKING`` again is recovered.  Every track still
     open at the end of the stream gets a ``track_ended`` (``reason``
-    ``"end_of_stream"``).
+    ``"end_of_stream"``, or ``"stopped"``).
     """
 
     def __init__(self) -> None:
         self.open: set[int] = set()
         self._active: set[int] = set()  # open and not lost
 
-    def derive(self, frame: Frame, tracks: Sequence[Track]) -> list[Event]:
+    def derive(self, frame: Frame, tracks: Tracks) -> list[Event]:
         events = []
-        now = {t.id: t for t in tracks if t.state is not TrackState.DELETED}
-        for tid, t in now.items():
-            box = np.asarray(t.xyxy, np.float64).round(2).tolist()
+        live = tracks[~tracks.in_state(TrackState.DELETED, TrackState.LOCKING)]
+        now = dict(zip(live.id.tolist(), range(len(live)), strict=True))
+        recovering = set(live.id[live.in_state(TrackState.RECOVERY)].tolist())
+        for tid, row in now.items():
             if tid not in self.open:
+                box = live.xyxy[row].astype(np.float64).round(2).tolist()
                 events.append(Event(TRACK_STARTED, frame.index, frame.timestamp, tid, {"box": box}))
-            elif tid not in self._active and t.state is TrackState.TRACKING:
-                events.append(Event(TRACK_RECOVERED, frame.index, frame.timestamp, tid, {"box": box}))
+            elif tid not in self._active and tid not in recovering:
+                box = live.xyxy[row].astype(np.float64).round(2).tolist()
+                events.append(Event(TRACK_RECOVERED, frame.index, frame.timestamp, tid,
+                                    {"box": box}))
         for tid in sorted(self._active):
-            if tid not in now or now[tid].state is TrackState.RECOVERY:
+            if tid not in now or tid in recovering:
                 events.append(Event(TRACK_LOST, frame.index, frame.timestamp, tid, {}))
         self.note(events)
-        self._active = {i for i, t in now.items() if t.state is not TrackState.RECOVERY}
+        self._active = set(now) - recovering
         return events
 
     def note(self, events: Iterable[Event]) -> None:
         for e in events:
             if e.kind == TRACK_STARTED:
                 self.open.add(e.track_id)
+                self._active.add(e.track_id)
             elif e.kind == TRACK_ENDED:
                 self.open.discard(e.track_id)
                 self._active.discard(e.track_id)
 
-    def finish(self, frame: Frame | None) -> list[Event]:
+    def finish(self, frame: Frame | None, reason: str) -> list[Event]:
         index = frame.index if frame is not None else -1
         stamp = frame.timestamp if frame is not None else 0.0
-        events = [
-            Event(TRACK_ENDED, index, stamp, tid, {"reason": "end_of_stream"})
-            for tid in sorted(self.open)
-        ]
+        events = [Event(TRACK_ENDED, index, stamp, tid, {"reason": reason})
+                  for tid in sorted(self.open)]
         self.open.clear()
         self._active.clear()
         return events
@@ -220,23 +243,28 @@ class Pipeline:
     Parameters
     ----------
     source : iterable of Frame
-        A :class:`~livetrack.io.sources.FrameSource` or any iterable of frames
-        (e.g. ``SyntheticScene.frames()``).  The pipeline does not close it:
-        whoever opened it does.
-    detector : Detector
-        ``detect(image) -> Detections``; it is given ``frame.image``.
+        A :class:`~livetrack.io.frame_source.FrameSource` or any iterable of
+        frames.  The pipeline does not close it: whoever opened it does.
+    detector : Detector or None
+        ``detect(image) -> Detections``; it is given ``frame.image``.  ``None``
+        gives every frame no detections (a single-target tracker started from
+        a box needs none).
     tracker : Tracker, optional
-        ``update(detections, image) -> list[Track]``.  Its lifecycle events are
-        read from ``tracker.last_events`` (or ``tracker.events``) after each
-        update and stamped with the frame's index and timestamp; a tracker with
-        neither gets events derived from the ids it reports.  ``None`` runs
-        detection only (no tracks).
-    analytics : sequence of callables
-        Each ``(frame, tracks) -> list[Event]``, run in order after the tracker.
+        ``update(detections, image) -> Tracks``.  Its lifecycle events are read
+        from ``tracker.last_events`` after each update and stamped with the
+        frame's index and timestamp; a tracker without them gets events derived
+        from the ids it reports.  ``None`` runs detection only.
+    analytics : sequence of analytics steps
+        Each ``update(result) -> events`` (or a function of the result), run in
+        order after the tracker; each sees the events of those before it.
     sinks : sequence of Sink
-        Each gets ``write(frame, detections, tracks, events)`` per frame and
-        ``close()`` once at the end, also on error or Ctrl-C.  A sink with
-        ``write_events(events)`` also gets the end-of-stream events.
+        Each gets ``write(result)`` per frame and ``close()`` once at the end,
+        also on error or Ctrl-C.  A sink with ``write_events(events)`` also gets
+        the end-of-stream events.
+    detect_size : (int, int) or int, optional
+        Working resolution of the detector (a size, or a height keeping the
+        aspect ratio): the detector sees a downscaled frame and its boxes are
+        mapped back to full-resolution pixels.
 
     Attributes
     ----------
@@ -263,49 +291,96 @@ class Pipeline:
     def __init__(
         self,
         source: Iterable[Frame],
-        detector: Detector,
+        detector: Detector | None = None,
         tracker: Tracker | None = None,
-        analytics: Sequence[Analytics] = (),
+        analytics: Sequence[AnalyticsStep | Callable[[FrameResult], Iterable[Event]]] = (),
         sinks: Sequence[Sink] = (),
+        *,
+        detect_size: tuple[int, int] | int | None = None,
     ) -> None:
-        if not callable(getattr(detector, "detect", None)):
+        if detector is not None and not callable(getattr(detector, "detect", None)):
             raise ConfigError(
                 f"Pipeline: detector {type(detector).__name__} has no detect(image) method; "
-                "pass e.g. livetrack.detect.motion.MotionDetector()"
+                "pass e.g. livetrack.MotionDetector() or None"
             )
         if tracker is not None and not callable(getattr(tracker, "update", None)):
             raise ConfigError(
                 f"Pipeline: tracker {type(tracker).__name__} has no update(detections, image) "
-                "method; pass e.g. livetrack.track.multi.MultiTracker() or None"
+                "method; pass e.g. livetrack.MultiTracker() or None"
             )
+        steps = []
         for a in analytics:
-            if not callable(a):
+            if callable(getattr(a, "update", None)):
+                steps.append(a)
+            elif callable(a):
+                steps.append(_FunctionStep(a))
+            else:
                 raise ConfigError(
-                    f"Pipeline: analytics step {a!r} is not callable; pass f(frame, tracks) -> events"
+                    f"Pipeline: analytics step {a!r} has no update(result) method and is not "
+                    "callable; pass an object with update(result) -> events"
                 )
         for s in sinks:
             if not (callable(getattr(s, "write", None)) and callable(getattr(s, "close", None))):
                 raise ConfigError(
-                    f"Pipeline: sink {type(s).__name__} needs write(frame, detections, tracks, "
-                    "events) and close()"
+                    f"Pipeline: sink {type(s).__name__} needs write(result) and close()"
                 )
+        if detect_size is not None and detector is not None:
+            from livetrack.detect.scaled import ScaledDetector
+
+            detector = ScaledDetector(detector, detect_size)
         self.source = source
         self.detector = detector
         self.tracker = tracker
-        self.analytics = tuple(analytics)
+        self.analytics = tuple(steps)
         self.sinks = tuple(sinks)
+        self.detect_size = detect_size
         self.timings: dict[str, StageTiming] = {name: StageTiming() for name in (*STAGES, "total")}
         self.stats = RunStats()
         self._lifecycle = _Lifecycle()
         self._last_frame: Frame | None = None
         self._closed = False
+        self._stop = threading.Event()
+        self._subscribers: tuple[Subscription[FrameResult], ...] = ()
+        self._sub_lock = threading.Lock()
+
+    # ------------------------------------------------------------------ consumers
+
+    def subscribe(self) -> Subscription[FrameResult]:
+        """A newest-only hand-off of every processed :class:`FrameResult`, for another thread.
+
+        The pipeline never waits for a subscriber: a consumer slower than the
+        pipeline gets the newest result and skips the rest.  The subscription
+        closes when the pipeline does; call ``unsubscribe()`` to leave early.
+        """
+        sub: Subscription[FrameResult] = Subscription(on_close=self._unsubscribe)
+        with self._sub_lock:
+            if self._closed:
+                sub.close()
+            else:
+                self._subscribers = (*self._subscribers, sub)
+        return sub
+
+    def _unsubscribe(self, sub: Subscription[FrameResult]) -> None:
+        with self._sub_lock:
+            self._subscribers = tuple(s for s in self._subscribers if s is not sub)
+
+    def stop(self) -> None:
+        """Ask the run to end after the frame in progress (safe from any thread).
+
+        Tracks still open get ``track_ended`` with ``reason`` ``"stopped"`` and
+        every sink is closed as at the end of the stream.
+        """
+        self._stop.set()
+
+    @property
+    def stopping(self) -> bool:
+        """True once :meth:`stop` was called."""
+        return self._stop.is_set()
 
     # ------------------------------------------------------------------ one frame
 
-    def _tracker_events(self, frame: Frame, tracks: list[Track]) -> list[Event]:
+    def _tracker_events(self, frame: Frame, tracks: Tracks) -> list[Event]:
         raw = getattr(self.tracker, "last_events", None)
-        if raw is None:
-            raw = getattr(self.tracker, "events", None)
         if raw is None or callable(raw):
             return self._lifecycle.derive(frame, tracks)
         events = [
@@ -327,74 +402,87 @@ class Pipeline:
         Returns
         -------
         FrameResult
-            Its detections, reported tracks and events.
+            Its detections, tracks, events, mask and per-stage milliseconds.
         """
+        return self._process(frame, None)
+
+    def _process(self, frame: Frame, source_s: float | None) -> FrameResult:
         if self._closed:
             raise ConfigError("Pipeline.process: the pipeline is closed; build a new Pipeline")
         clock = time.perf_counter
         t0 = clock()
-        detections = self.detector.detect(frame.image)
+        if self.detector is not None:
+            detections = self.detector.detect(frame.image)
+            mask = getattr(self.detector, "last_mask", None)
+        else:
+            detections, mask = Detections.empty(), None
         t1 = clock()
-        tracks: list[Track] = []
         events: list[Event] = []
         if self.tracker is not None:
-            tracks = list(self.tracker.update(detections, frame.image))
+            tracks = Tracks.coerce(self.tracker.update(detections, frame.image))
             events = self._tracker_events(frame, tracks)
+        else:
+            tracks = Tracks.empty()
         t2 = clock()
+        result = FrameResult(frame, detections, tracks, events, mask)
+        extras = getattr(self.tracker, "last_extras", None)
+        if extras:
+            result.extras.update(extras)
         for step in self.analytics:
-            events.extend(step(frame, tracks))
+            events.extend(step.update(result) or ())
         t3 = clock()
         for sink in self.sinks:
-            sink.write(frame, detections, tracks, events)
+            sink.write(result)
         t4 = clock()
-        for name, dt in (("detect", t1 - t0), ("track", t2 - t1), ("analytics", t3 - t2),
-                         ("sinks", t4 - t3)):
-            timing = self.timings[name]
-            timing.calls += 1
-            timing.total_s += dt
+        spans = (("detect", t1 - t0), ("track", t2 - t1), ("analytics", t3 - t2),
+                 ("sinks", t4 - t3))
+        if source_s is not None:
+            spans = (("source", source_s), *spans, ("total", source_s + t4 - t0))
+        for name, dt in spans:
+            self.timings[name].add(dt)
+            result.timings[name] = 1000.0 * dt
         st = self.stats
         st.frames += 1
         st.detections += len(detections)
-        st.track_ids.update(t.id for t in tracks)
-        for e in events:
-            st.events[e.kind] = st.events.get(e.kind, 0) + 1
+        st.track_ids.update(tracks.id.tolist())
+        st.count(events)
         self._last_frame = frame
-        return FrameResult(frame, detections, tracks, events)
+        for sub in self._subscribers:
+            sub.put(result)
+        return result
 
     # ------------------------------------------------------------------ whole stream
 
     def frames(self, max_frames: int | None = None) -> Iterator[FrameResult]:
         """Process the source frame by frame, yielding each :class:`FrameResult`.
 
-        The sinks are closed when the source ends, when ``max_frames`` is reached,
-        on any exception (Ctrl-C included) and when the caller stops iterating
-        (the generator is closed).
+        The sinks are closed when the source ends, when ``max_frames`` is
+        reached, when :meth:`stop` is called, on any exception (Ctrl-C
+        included) and when the caller stops iterating (the generator is closed).
         """
-        if max_frames is not None and max_frames < 0:
+        if max_frames is not None and (isinstance(max_frames, bool) or max_frames < 0):
             raise ConfigError(f"Pipeline: max_frames={max_frames} is negative; pass None or >= 0")
         clock = time.perf_counter
         start = clock()
-        finished = False
+        reason: str | None = None
         try:
             it = iter(self.source)
             while max_frames is None or self.stats.frames < max_frames:
+                if self._stop.is_set():
+                    self.stats.stopped = True
+                    break
                 t0 = clock()
                 try:
                     frame = next(it)
                 except StopIteration:
                     break
-                t1 = clock()
-                result = self.process(frame)
-                t2 = clock()
-                for name, dt in (("source", t1 - t0), ("total", t2 - t0)):
-                    self.timings[name].calls += 1
-                    self.timings[name].total_s += dt
+                result = self._process(frame, clock() - t0)
                 self.stats.seconds = clock() - start
                 yield result
-            finished = True
+            reason = "stopped" if self.stats.stopped else "end_of_stream"
         finally:
             self.stats.seconds = clock() - start
-            self.close(end_of_stream=finished)
+            self.close(end_of_stream=reason is not None, reason=reason or "end_of_stream")
 
     def run(
         self,
@@ -408,7 +496,7 @@ class Pipeline:
         max_frames : int, optional
             Stop after this many frames (a live source runs until it ends otherwise).
         on_frame : callable, optional
-            Called with each :class:`FrameResult` (progress bars, dashboards).
+            Called with each :class:`FrameResult` (progress bars).
 
         Returns
         -------
@@ -424,28 +512,36 @@ class Pipeline:
             results.close()  # an error in on_frame must close the sinks too
         return self.stats
 
-    def close(self, end_of_stream: bool = True) -> None:
+    def close(self, end_of_stream: bool = True, reason: str = "end_of_stream") -> None:
         """Close every sink once (idempotent), even when one of them fails.
 
-        With ``end_of_stream`` the tracks still open get a ``track_ended`` event
-        (``data["reason"] == "end_of_stream"``), given to the sinks that define
-        ``write_events``.  The first exception raised by a sink is re-raised
-        after all sinks were closed.
+        With ``end_of_stream`` the analytics steps' ``finish`` events and a
+        ``track_ended`` for every track still open (``data["reason"]`` is
+        ``reason``) go to the sinks that define ``write_events``.  The first
+        exception raised by a sink is re-raised after all sinks were closed.
         """
-        if self._closed:
-            return
-        self._closed = True
+        with self._sub_lock:
+            if self._closed:
+                return
+            self._closed = True
+            subscribers, self._subscribers = self._subscribers, ()
         error: BaseException | None = None
         if end_of_stream:
-            events = self._lifecycle.finish(self._last_frame)
-            for e in events:
-                self.stats.events[e.kind] = self.stats.events.get(e.kind, 0) + 1
+            events: list[Event] = []
+            for step in self.analytics:
+                finish = getattr(step, "finish", None)
+                if callable(finish):
+                    try:
+                        events.extend(finish(self._last_frame) or ())
+                    except Exception as exc:  # noqa: BLE001 - sinks are closed below, re-raised after
+                        error = error or exc
+            events.extend(self._lifecycle.finish(self._last_frame, reason))
+            self.stats.count(events)
             if events:
                 for sink in self.sinks:
-                    hook = getattr(sink, "write_events", None)
-                    if callable(hook):
+                    if has_end_events(sink):
                         try:
-                            hook(events)
+                            sink.write_events(events)  # type: ignore[attr-defined]
                         except Exception as exc:  # noqa: BLE001 - closed below, re-raised after
                             error = error or exc
         for sink in self.sinks:
@@ -453,12 +549,27 @@ class Pipeline:
                 sink.close()
             except Exception as exc:  # noqa: BLE001 - every sink must get its close()
                 error = error or exc
+        for sub in subscribers:
+            sub.close()
         if error is not None:
             raise error
 
     def timing_table(self) -> dict[str, dict[str, float]]:
         """:attr:`timings` as plain dicts (``calls``, ``mean_ms``, ``fps``) for JSON."""
         return {name: t.as_dict() for name, t in self.timings.items()}
+
+    def summary(self) -> dict[str, Any]:
+        """Totals and per-stage timings, as every job writes them to ``summary.json``."""
+        st = self.stats
+        return {
+            "frames": st.frames,
+            "detections": st.detections,
+            "tracks": len(st.track_ids),
+            "events": dict(sorted(st.events.items())),
+            "fps": round(st.fps, 2),
+            "timings": self.timing_table(),
+            "stopped": st.stopped,
+        }
 
     def __enter__(self) -> Pipeline:
         return self
@@ -467,126 +578,19 @@ class Pipeline:
         self.close(end_of_stream=exc_type is None)
 
 
-# --------------------------------------------------------------------------- sinks
-
-
-class AnnotatedVideoSink:
-    """Pipeline sink: the video with track boxes, ids, trails and (thin, grey) detections.
-
-    Parameters
-    ----------
-    path : str or Path
-        Output video (``.mp4`` mp4v, else MJPG), written atomically on close
-        (:class:`livetrack.io.sinks.VideoSink`).
-    fps : float
-        Frame rate written into the file.
-    trail_length : int
-        Centres kept per track for its trail.
-    detections : bool
-        Also draw the raw detections (1-pixel grey boxes).
-    caption : str or None
-        Text of the top-left caption, followed by the frame number and counts;
-        ``None`` for no caption.
-    """
-
-    def __init__(
-        self,
-        path: str | Path,
-        fps: float = 25.0,
-        *,
-        trail_length: int = DEFAULT_TRAIL_LENGTH,
-        detections: bool = True,
-        caption: str | None = "",
-    ) -> None:
-        self.video = VideoSink(path, fps)
-        self.path = self.video.path
-        self.trails = Trails(trail_length)
-        self.show_detections = detections
-        self.caption = caption
-
-    def render(self, frame: Frame, detections: Detections, tracks: list[Track]) -> np.ndarray:
-        """The annotated image of one frame (updates the trails)."""
-        self.trails.update(tracks)
-        image = frame.image
-        if self.show_detections and len(detections):
-            image = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-            for x1, y1, x2, y2 in np.round(detections.xyxy).astype(int):
-                cv2.rectangle(image, (x1, y1), (x2, y2), (200, 200, 200), 1)
-        view = draw_tracks(image, tracks, self.trails)
-        if self.caption is not None:
-            n_live = sum(t.state is not TrackState.DELETED for t in tracks)
-            head = f"{self.caption}  " if self.caption else ""
-            draw_caption(view, f"{head}frame {frame.index + 1}  tracks {n_live}  det {len(detections)}")
-        return view
-
-    def write(
-        self, frame: Frame, detections: Detections, tracks: list[Track], events: list[Event]
-    ) -> None:
-        """Draw and append one frame."""
-        self.video.write(self.render(frame, detections, tracks))
-
-    def close(self) -> None:
-        """Finish the video (moved to its final name)."""
-        self.video.close()
-
-
-class MotTracksSink:
-    """Pipeline sink: MOTChallenge ``tracks.txt`` (``frame,id,x,y,w,h,score,-1,-1,-1``).
-
-    Frames are written 1-based (``frame.index + 1``) through the streaming
-    :class:`livetrack.io.mot.MotTrackWriter`, flushed every frame, so the file is
-    valid up to the last frame written.
-
-    Parameters
-    ----------
-    path : str or Path
-        The output text file.
-    states : iterable of TrackState
-        Which reported tracks to write; default every track the tracker reports
-        except tentative ones: matched (``TRACKING``) and the coasting
-        (``RECOVERY``) boxes the tracker chooses to report.  Pass
-        ``(TrackState.TRACKING,)`` to keep matched boxes only.
-    """
-
-    def __init__(
-        self,
-        path: str | Path,
-        states: Iterable[TrackState] = (TrackState.TRACKING, TrackState.RECOVERY),
-    ) -> None:
-        from livetrack.io.mot import MotTrackWriter
-
-        self.path = Path(path)
-        self.states = frozenset(states)
-        self.writer = MotTrackWriter(self.path)
-        self.rows = 0
-
-    def write(
-        self, frame: Frame, detections: Detections, tracks: list[Track], events: list[Event]
-    ) -> None:
-        """Append this frame's tracks."""
-        keep = [t for t in tracks if t.state in self.states]
-        self.writer.write(frame.index + 1, keep)
-        self.rows += len(keep)
-
-    def close(self) -> None:
-        """Close the writer."""
-        self.writer.close()
-
-
 __all__ = [
     "STAGES",
     "TRACK_ENDED",
     "TRACK_LOST",
     "TRACK_RECOVERED",
     "TRACK_STARTED",
-    "Analytics",
-    "AnnotatedVideoSink",
+    "AnalyticsStep",
     "Detector",
     "FrameResult",
-    "MotTracksSink",
     "Pipeline",
     "RunStats",
     "Sink",
     "StageTiming",
+    "Track",
     "Tracker",
 ]

@@ -171,6 +171,12 @@ class TrackState(StrEnum):
     DELETED = "deleted"
 
 
+#: lifecycle event kinds every tracker reports (the pipeline derives them for trackers that don't)
+TRACK_STARTED = "track_started"
+TRACK_LOST = "track_lost"
+TRACK_RECOVERED = "track_recovered"
+TRACK_ENDED = "track_ended"
+
 #: the states in code order: ``Tracks.state`` holds ``STATE_CODES.index(state)``
 STATE_CODES: tuple[TrackState, ...] = (
     TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY, TrackState.DELETED,
@@ -431,3 +437,51 @@ class Event:
     timestamp: float = 0.0
     track_id: int = -1
     data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(slots=True)
+class FrameResult:
+    """What the pipeline made of one frame: the unit every sink, annotator and subscriber reads.
+
+    Attributes
+    ----------
+    frame : Frame
+        The frame (its image is never modified by the pipeline or its sinks).
+    detections : Detections
+        The detector's output, in full-resolution pixels.
+    tracks : Tracks
+        The tracker's output (empty without a tracker).
+    events : list of Event
+        Lifecycle events of the tracker, then those of each analytics step.
+    mask : np.ndarray or None
+        The detector's foreground mask (uint8 0 / 127 / 255) when it has one, at the
+        detector's working resolution; :meth:`full_mask` gives it at frame size.
+    extras : dict
+        Per-frame outputs of stages that have more to say (the single-target
+        machine's reason, the liveness labels per face, ...), by stage name.
+    timings : dict of str to float
+        Milliseconds each stage took on this frame.
+    """
+
+    frame: Frame
+    detections: Detections
+    tracks: Tracks
+    events: list[Event] = field(default_factory=list)
+    mask: np.ndarray | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+    _full_mask: np.ndarray | None = field(default=None, repr=False)
+
+    def full_mask(self) -> np.ndarray | None:
+        """:attr:`mask` resized (nearest neighbour) to the frame's size, or None."""
+        if self.mask is None:
+            return None
+        h, w = self.frame.image.shape[:2]
+        if self.mask.shape[:2] == (h, w):
+            return self.mask
+        if self._full_mask is None:
+            import cv2
+
+            self._full_mask = cv2.resize(self.mask, (w, h), interpolation=cv2.INTER_NEAREST)
+        return self._full_mask
+

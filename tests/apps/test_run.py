@@ -22,7 +22,7 @@ from livetrack.apps.run import (
     track_detections,
     track_detections_command,
 )
-from livetrack.errors import ConfigError, DatasetError, LivetrackError, SourceError
+from livetrack.errors import ConfigError, DatasetError, LivetrackError, OutputError, SourceError
 from livetrack.io.events import read_events
 from livetrack.io.mot import read_mot_tracks
 from livetrack.motion.registry import DEFAULT_MODEL
@@ -133,7 +133,7 @@ def test_bad_names_are_one_line_errors(tmp_path, kwargs, match):
 def test_unwritable_out_folder(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    with pytest.raises(SourceError, match="cannot write") as info:
+    with pytest.raises(OutputError, match="cannot write") as info:
         run_track(SMALL, out_dir=blocker / "out", progress=False)
     assert "\n" not in str(info.value)
 

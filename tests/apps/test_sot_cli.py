@@ -147,23 +147,7 @@ def test_track_needs_init_or_auto():
         track.run_track("synth", "csrt", init=None, auto=False)
 
 
-def test_track_auto_without_the_machine_is_a_clear_error(tmp_path, monkeypatch):
-    import builtins
-
-    real_import = builtins.__import__
-
-    def fake_import(name, *a, **k):
-        if name == "livetrack.track.target":
-            raise ImportError("No module named 'livetrack.track.target'")
-        return real_import(name, *a, **k)
-
-    monkeypatch.setattr(builtins, "__import__", fake_import)
-    with pytest.raises(ConfigError, match="lock/track/recover machine"):
-        track.run_track("synth:n_frames=3", "csrt", tmp_path / "o", auto=True, progress=False)
-
-
 def test_track_auto_locks_on_a_moving_object(tmp_path):
-    pytest.importorskip("livetrack.track.target")
     s = track.run_track("synth:n_frames=60,seed=1", "csrt", tmp_path / "o", auto=True,
                         save_video=False, progress=False)
     with open(tmp_path / "o" / "boxes.csv", newline="") as f:

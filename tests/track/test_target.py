@@ -19,10 +19,10 @@ from livetrack.errors import ConfigError, ModelError
 from livetrack.synth import FrameTruth, SyntheticScene
 from livetrack.track.assignment import iou_matrix
 from livetrack.track.single.registry import SINGLE_TRACKERS
-from livetrack.track.target import TargetResult, TargetState, TargetTracker
-from livetrack.types import Frame
+from livetrack.track.target import TargetResult, TargetTracker
+from livetrack.types import Frame, TrackState
 
-L, T, R = TargetState.LOCKING, TargetState.TRACKING, TargetState.RECOVERY
+L, T, R = TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY
 
 
 @dataclass
@@ -43,7 +43,7 @@ class Run:
                 out[i] = iou_matrix(r.box[None], t.full_boxes[t.ids == obj])[0, 0]
         return out
 
-    def states(self) -> list[TargetState]:
+    def states(self) -> list[TrackState]:
         return [r.state for r in self.results]
 
 
@@ -90,7 +90,7 @@ def _check_transition_bookkeeping(run: Run) -> None:
         r = run.results[run.frames.index(tr.frame)]
         assert r.reason == tr.reason and r.state is tr.after
     for r in run.results:
-        assert isinstance(r.state, TargetState) and r.reason and 0.0 <= r.score <= 1.0
+        assert isinstance(r.state, TrackState) and r.reason and 0.0 <= r.score <= 1.0
         assert r.ok == (r.state is T) and r.box.shape == (4,) and r.box.dtype == np.float32
 
 
@@ -266,3 +266,41 @@ def test_errors() -> None:
     tt.init(image, [10, 10, 30, 30])
     with pytest.raises(ModelError, match="frame size"):
         tt.update(np.zeros((50, 80, 3), np.uint8))
+
+
+# ----------------------------------------------------------------- as a pipeline stage
+
+
+def test_target_stage_in_a_pipeline_locks_tracks_and_reports_one_track():
+    from livetrack.pipeline import Pipeline
+    from livetrack.track.target import TARGET_ID, TargetStage
+
+    scene = SyntheticScene(n_frames=60, n_objects=1, seed=1)
+    stage = TargetStage(TargetTracker("ncc"))
+    results = list(Pipeline(scene.frames(), MotionDetector(), stage).frames())
+    states = [r.extras["target"].state for r in results]
+    assert states[0] is L and T in states
+    first = states.index(T)
+    started = [e for r in results for e in r.events if e.kind == "track_started"]
+    assert started and started[0].frame == first and started[0].track_id == TARGET_ID
+    for r, s in zip(results, states, strict=True):
+        assert len(r.tracks) <= 1
+        if s is T:
+            assert r.tracks.id.tolist() == [TARGET_ID] and r.tracks.states() == [T]
+    assert stage.ok_frames == sum(s is T for s in states)
+
+
+def test_bare_single_tracker_stage_needs_a_box_and_follows_it():
+    from livetrack.track.target import TargetStage
+
+    scene = SyntheticScene(n_frames=20, n_objects=1, seed=1, enter_leave=False, empty_frames=0)
+    image, truth = scene.render(0)
+    with pytest.raises(ConfigError, match="init_box"):
+        TargetStage(SINGLE_TRACKERS.build("ncc"))
+    stage = TargetStage(SINGLE_TRACKERS.build("ncc"), init_box=truth.boxes[0])
+    ious = []
+    for i in range(10):
+        image, truth = scene.render(i)
+        tracks = stage.update(None, image)
+        ious.append(iou_matrix(tracks.xyxy, truth.boxes[:1])[0, 0])
+    assert [e.kind for e in stage.last_events] == [] and min(ious) > 0.5

@@ -36,7 +36,6 @@ livetrack and motpy run in this process pinned to one CPU
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import shutil
@@ -44,12 +43,13 @@ import statistics
 import subprocess
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from livetrack.apps.timing import one_core
 from livetrack.errors import ConfigError
 
 Workload = list[np.ndarray]
@@ -162,24 +162,6 @@ def save_workloads(path: str | Path, workloads: dict[str, Workload]) -> Path:
 
 
 # --------------------------------------------------------------------------- timing
-
-
-@contextlib.contextmanager
-def one_core() -> Iterator[None]:
-    """Pin this process to one CPU (the first it may use) and OpenCV to one thread."""
-    import cv2
-
-    threads = cv2.getNumThreads()
-    cv2.setNumThreads(1)
-    before = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    if before:
-        os.sched_setaffinity(0, {min(before)})
-    try:
-        yield
-    finally:
-        if before:
-            os.sched_setaffinity(0, before)
-        cv2.setNumThreads(threads)
 
 
 def _median_ups(make: Callable[[], tuple[Callable[[Any], Any], list[Any]]], repeats: int) -> float:

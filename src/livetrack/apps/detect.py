@@ -2,23 +2,24 @@
 
 from __future__ import annotations
 
-import json
-import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from livetrack.apps.progress import frame_bar
+from livetrack.apps.job import frame_total, run_job
 from livetrack.detect.color import ColorRuleDetector
 from livetrack.detect.motion import MotionDetector
-from livetrack.draw import draw_caption, draw_detections, overlay_mask
-from livetrack.io.sinks import MaskFolderSink, VideoSink, ensure_dir
+from livetrack.detect.scaled import parse_detect_size
+from livetrack.draw import CaptionAnnotator, DetectionAnnotator, MaskAnnotator
+from livetrack.io.files import ensure_dir
+from livetrack.io.sinks import AnnotatedVideoSink, MaskFolderSink
 from livetrack.io.sources import open_source
 from livetrack.motion.registry import DEFAULT_MODEL, build_model
-from livetrack.types import Detections, Frame
+from livetrack.pipeline import Pipeline
+from livetrack.types import Detections, Frame, FrameResult
 
 #: called after each frame with the frame, its mask and its detections
 FrameCallback = Callable[[Frame, np.ndarray, Detections], None]
@@ -26,7 +27,7 @@ FrameCallback = Callable[[Frame, np.ndarray, Detections], None]
 
 @dataclass
 class DetectSummary:
-    """What a detection run produced."""
+    """What a detection run produced (also written to ``summary.json``)."""
 
     source: str
     method: str
@@ -35,6 +36,8 @@ class DetectSummary:
     model_fps: float
     video: str | None
     masks: str | None
+    timings: dict[str, dict[str, float]]
+    detect_size: Any = None
     error: str | None = None
 
 
@@ -52,6 +55,8 @@ def run_detect(
     progress: bool = True,
     on_frame: FrameCallback | None = None,
     colors: str | Path | None = None,
+    video: bool = True,
+    detect_size: tuple[int, int] | int | None = None,
 ) -> DetectSummary:
     """Detect moving objects in ``source`` and write ``annotated.mp4``, ``masks/`` and ``summary.json``.
 
@@ -79,8 +84,14 @@ def run_detect(
         A TOML file of HSV colour classes: run the colour-rule detector
         (:class:`~livetrack.detect.color.ColorRuleDetector`) instead of a
         background model.
+    video : bool
+        Write ``annotated.mp4``.
+    detect_size : (int, int) or int, optional
+        Run the detector at this working resolution (or height); boxes, the
+        video and the masks stay at full resolution.
     """
     out = ensure_dir(out_dir)
+    detect_size = parse_detect_size(detect_size)
     labels: list[str] | None = None
     if colors is not None:
         detector: MotionDetector | ColorRuleDetector = ColorRuleDetector.from_toml(colors)
@@ -91,47 +102,36 @@ def run_detect(
             method, shadows=shadows, illumination=illumination, scene_cut=scene_cut, **(params or {})
         )
         detector = MotionDetector(model)
-    video_path = out / "annotated.mp4"
-    masks = MaskFolderSink(out / "masks") if save_masks else None
-    n_frames = n_det = 0
-    model_time = 0.0
+    paths = {"video": out / "annotated.mp4", "masks": out / "masks"}
     with open_source(source) as src:
-        total = src.frame_count if max_frames is None else min(max_frames, src.frame_count or max_frames)
-        with VideoSink(video_path, src.fps) as video, frame_bar(total, f"detect {method}", progress) as bar:
-            for frame in src:
-                t0 = time.perf_counter()
-                dets = detector.detect(frame.image)
-                model_time += time.perf_counter() - t0
-                mask = detector.last_mask
-                names = None if labels is None else [labels[k] for k in dets.class_id]
-                view = draw_detections(overlay_mask(frame.image, mask), dets, names)
-                draw_caption(view, f"{method}  frame {frame.index + 1}  objects {len(dets)}")
-                video.write(view)
-                if masks is not None:
-                    masks.write(mask, frame.index)
-                if on_frame is not None:
-                    on_frame(frame, mask, dets)
-                n_frames += 1
-                n_det += len(dets)
-                bar.update(1)
-                if n_frames and model_time > 0:
-                    bar.set_postfix(model_fps=f"{n_frames / model_time:.0f}", refresh=False)
-                if max_frames is not None and n_frames >= max_frames:
-                    break
-        error = getattr(src, "error", None)
-    summary = DetectSummary(
-        source=str(source),
-        method=method,
-        frames=n_frames,
-        detections=n_det,
-        model_fps=n_frames / model_time if model_time > 0 else 0.0,
-        video=str(video_path) if n_frames else None,
-        masks=str(out / "masks") if masks is not None and n_frames else None,
-        error=error,
-    )
-    tmp = out / ".summary.json"
-    tmp.write_text(json.dumps(asdict(summary), indent=2) + "\n")
-    tmp.replace(out / "summary.json")
-    return summary
+        sinks: list[Any] = []
+        try:
+            if save_masks:
+                sinks.append(MaskFolderSink(paths["masks"]))
+            if video:
+                layers = [MaskAnnotator(),
+                          DetectionAnnotator(thickness=2, colour=None, class_names=labels),
+                          CaptionAnnotator(lambda r: f"{method}  frame {r.frame.index + 1}  "
+                                                     f"objects {len(r.detections)}")]
+                sinks.append(AnnotatedVideoSink(paths["video"], src.fps, annotators=layers))
+        except BaseException:
+            for sink in sinks:
+                sink.close()
+            raise
 
+        def tick(result: FrameResult) -> None:
+            if on_frame is not None:
+                on_frame(result.frame, result.full_mask(), result.detections)
 
+        pipe = Pipeline(src, detector, sinks=sinks, detect_size=detect_size)
+        summary = run_job(pipe, summary_path=out / "summary.json",
+                          meta={"source": str(source), "method": method,
+                                "detect_size": detect_size},
+                          outputs=paths, desc=f"detect {method}",
+                          total=frame_total(src, max_frames), max_frames=max_frames,
+                          progress=progress, on_frame=tick,
+                          extra=lambda: {"model_fps": pipe.timings["detect"].fps})
+    summary["video"] = summary["outputs"].get("video") if pipe.stats.frames else None
+    summary["masks"] = summary["outputs"].get("masks") if save_masks and pipe.stats.frames else None
+    names = {f.name for f in fields(DetectSummary)}
+    return DetectSummary(**{k: v for k, v in summary.items() if k in names})

@@ -23,13 +23,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2
-import numpy as np
-
 from livetrack.errors import ConfigError
-
-LABEL_COLOURS = {"real": (60, 200, 60), "fake": (40, 40, 230), "unknown": (190, 190, 190)}
-
 
 # --------------------------------------------------------------------------- face detector options
 
@@ -268,7 +262,7 @@ def eval_command(args: argparse.Namespace) -> int:
 
 @dataclass
 class RunSummary:
-    """What ``livetrack liveness run`` produced."""
+    """What ``livetrack liveness run`` produced (``summary.json`` when there is an ``--out``)."""
 
     source: str
     frames: int
@@ -278,23 +272,8 @@ class RunSummary:
     fps: float
     video: str | None
     event_log: str | None
+    timings: dict[str, dict[str, float]] = field(default_factory=dict)
     error: str | None = None
-
-
-def draw_faces(image: np.ndarray, faces) -> np.ndarray:
-    """Each face's box coloured by its decision, with id, label and fused score."""
-    out = image.copy()
-    for f in faces:
-        colour = LABEL_COLOURS.get(f.decision.label, LABEL_COLOURS["unknown"])
-        x1, y1, x2, y2 = (int(round(v)) for v in f.xyxy)
-        cv2.rectangle(out, (x1, y1), (x2, y2), colour, 2)
-        text = f"#{f.track_id} {f.decision.label} {f.decision.score:.2f}"
-        (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
-        ty = max(y1 - 4, th + 4)
-        cv2.rectangle(out, (x1, ty - th - 4), (x1 + tw + 4, ty + 2), colour, -1)
-        cv2.putText(out, text, (x1 + 2, ty - 2), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1,
-                    cv2.LINE_AA)
-    return out
 
 
 def run_liveness(
@@ -310,20 +289,26 @@ def run_liveness(
     max_frames: int | None = None,
     save_video: bool = True,
     progress: bool = False,
+    detect_size: tuple[int, int] | int | None = None,
 ) -> RunSummary:
     """Run the liveness monitor over ``source`` (see :class:`LivenessMonitor`).
 
     ``face_mesh``: a Face Mesh model path, ``None`` for the default one when it
     is found (blinks are skipped when it is not), or ``False`` to skip blinks.
+    ``fps`` in the result counts face detection, tracking and judging (not
+    decoding or writing the video).
     """
-    from livetrack.apps.progress import frame_bar
+    from livetrack.apps.job import frame_total, run_job
     from livetrack.detect.faces import build_face_detector
-    from livetrack.io.events import EventLog
-    from livetrack.io.sinks import VideoSink, ensure_dir
+    from livetrack.detect.scaled import parse_detect_size
+    from livetrack.draw import LabelAnnotator
+    from livetrack.io.files import ensure_dir
+    from livetrack.io.sinks import AnnotatedVideoSink, EventLog
     from livetrack.io.sources import open_source
     from livetrack.liveness.detector import LivenessMonitor
     from livetrack.liveness.model import load_model
 
+    detect_size = parse_detect_size(detect_size)
     classifier = load_model(model_path) if model_path is not None else None
     mesh = None
     if face_mesh is not False:
@@ -333,43 +318,48 @@ def run_liveness(
         if path is not None:
             mesh = FaceMesh(path)
     detector = face_detector or build_face_detector("auto")
-    video = log = None
-    frames = 0
-    t_proc = 0.0
-    error = None
     with open_source(source) as src:
         monitor = LivenessMonitor(classifier, detector, face_mesh=mesh, window=window,
                                   fps=src.fps, min_frames=min_frames, confidence=confidence)
+        sinks: list[Any] = []
+        log = video = None
+        folder = None
         if out is not None:
             folder = ensure_dir(out)
             log = EventLog(folder / "events.jsonl")
+            sinks.append(log)
             if save_video:
-                video = VideoSink(folder / "liveness.mp4", fps=src.fps)
-        try:
-            with frame_bar(src.frame_count, "liveness", enabled=progress) as bar:
-                for frame in src:
-                    if max_frames is not None and frames >= max_frames:
-                        break
-                    t0 = time.perf_counter()
-                    faces, events = monitor.process(frame.image, frame.index, frame.timestamp)
-                    t_proc += time.perf_counter() - t0
-                    frames += 1
-                    if log is not None:
-                        log.log(events)
-                    if video is not None:
-                        video.write(draw_faces(frame.image, faces))
-                    bar.update(1)
-        finally:
-            if video is not None:
-                video.close()
-            if log is not None:
-                log.close()
-        error = src.error
-    tracks = [asdict(t) for t in monitor.tracks()]
-    return RunSummary(str(source), frames, monitor.verdict(), tracks,
-                      0 if log is None else log.count, frames / t_proc if t_proc else 0.0,
-                      str(video.path) if video is not None and video.frames else None,
-                      str(log.path) if log is not None else None, error)
+                try:
+                    video = AnnotatedVideoSink(folder / "liveness.mp4", src.fps,
+                                               annotators=[LabelAnnotator("labels")])
+                except BaseException:
+                    log.close()
+                    raise
+                sinks.append(video)
+        pipe = monitor.pipeline(src, sinks, detect_size=detect_size)
+
+        def work_fps() -> float:
+            seconds = sum(pipe.timings[k].total_s for k in ("detect", "track", "analytics"))
+            return pipe.stats.frames / seconds if seconds > 0 else 0.0
+
+        summary = run_job(
+            pipe, summary_path=None if folder is None else folder / "summary.json",
+            meta={"source": str(source), "model": None if model_path is None else str(model_path),
+                  "face_detector": monitor.faces.name, "detect_size": detect_size},
+            outputs={} if folder is None else {"video": folder / "liveness.mp4",
+                                               "events": folder / "events.jsonl"},
+            desc="liveness", total=frame_total(src, max_frames), max_frames=max_frames,
+            progress=progress,
+            extra=lambda: {"verdict": monitor.verdict(),
+                           "face_tracks": [asdict(t) for t in monitor.tracks()],
+                           "work_fps": round(work_fps(), 2)},
+        )
+    return RunSummary(
+        str(source), pipe.stats.frames, summary["verdict"], summary["face_tracks"],
+        0 if log is None else log.count, work_fps(),
+        str(video.path) if video is not None and video.video.frames else None,
+        str(log.path) if log is not None else None, summary["timings"], summary["error"],
+    )
 
 
 def add_run_arguments(p: argparse.ArgumentParser) -> None:

@@ -24,23 +24,23 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import inspect
-import json
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from livetrack.apps.progress import frame_bar
+from livetrack.apps.job import frame_total, run_job
 from livetrack.detect.motion import MotionDetector
-from livetrack.errors import ConfigError, LivetrackError, SourceError
-from livetrack.io.events import EventLog
-from livetrack.io.sinks import ensure_dir
+from livetrack.detect.scaled import parse_detect_size
+from livetrack.errors import ConfigError, LivetrackError
+from livetrack.io.files import ensure_dir
+from livetrack.io.sinks import AnnotatedVideoSink, EventLog, MotTracksSink
 from livetrack.io.sources import open_source
 from livetrack.motion.blobs import BlobConfig
 from livetrack.motion.registry import DEFAULT_MODEL, MODELS
-from livetrack.pipeline import AnnotatedVideoSink, FrameResult, MotTracksSink, Pipeline
-from livetrack.types import Detections, TrackState
+from livetrack.pipeline import Pipeline
+from livetrack.types import Detections, FrameResult, TrackState
 
 #: the scene ``livetrack run`` uses without a SOURCE: 5 objects, one hides behind a pillar,
 #: one leaves the image and comes back
@@ -187,19 +187,16 @@ class RunSummary:
     timings: dict[str, dict[str, float]]
     outputs: dict[str, str]
     params: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+    detect_size: Any = None
+    stopped: bool = False
     error: str | None = None
     interrupted: bool = False
 
-
-def _write_json_atomic(path: Path, payload: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        tmp.write_text(json.dumps(payload, indent=2) + "\n")
-        tmp.replace(path)
-    except OSError as exc:
-        raise SourceError(
-            f"{path}: cannot write the summary ({exc.strerror or exc}); choose another --out folder"
-        ) from None
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RunSummary:
+        """From the summary dict of :func:`livetrack.apps.job.run_job`."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
 
 
 def run_track(
@@ -212,6 +209,7 @@ def run_track(
     max_frames: int | None = None,
     progress: bool = True,
     video: bool = True,
+    detect_size: tuple[int, int] | int | None = None,
     on_frame: Callable[[FrameResult], None] | None = None,
 ) -> RunSummary:
     """Detect and track moving objects in ``source``; write the four outputs into ``out_dir``.
@@ -237,8 +235,11 @@ def run_track(
         Progress bar with fps on stderr.
     video : bool
         Write ``annotated.mp4``.
+    detect_size : (int, int) or int, optional
+        Run the detector at this working resolution (or height); tracks and
+        outputs stay in full-resolution pixels.
     on_frame : callable, optional
-        Called with each :class:`livetrack.pipeline.FrameResult`.
+        Called with each :class:`livetrack.types.FrameResult`.
 
     Returns
     -------
@@ -257,6 +258,7 @@ def run_track(
     MODELS.entry(detector)
     if max_frames is not None and max_frames < 0:
         raise ConfigError(f"--max-frames {max_frames}: must be >= 0")
+    detect_size = parse_detect_size(detect_size)
     det_params, trk_params, blob_params = split_params(params or {}, detector, tracker)
     det = build_detector(detector, blob_params, **det_params)
     trk = build_tracker(tracker, motion=True, **trk_params)
@@ -265,60 +267,26 @@ def run_track(
     paths = {"tracks": out / "tracks.txt", "events": out / "events.jsonl"}
     if video:
         paths["video"] = out / "annotated.mp4"
-    summary_path = out / "summary.json"
-
+    meta = {"source": str(spec), "detector": detector, "tracker": tracker,
+            "params": {"detector": det_params, "tracker": trk_params, "blobs": blob_params},
+            "detect_size": detect_size}
     with open_source(spec) as src:
-        total = src.frame_count if max_frames is None else min(
-            max_frames, src.frame_count or max_frames)
         sinks: list[Any] = []
-        pipe: Pipeline | None = None
-        error: str | None = None
-        interrupted = False
         try:
             sinks.append(MotTracksSink(paths["tracks"]))
             sinks.append(EventLog(paths["events"]))
             if video:
                 sinks.append(AnnotatedVideoSink(paths["video"], src.fps,
                                                 caption=f"{detector} + {tracker}"))
-            pipe = Pipeline(src, det, trk, sinks=sinks)
-            with frame_bar(total, f"run {detector}+{tracker}", progress) as bar:
-                def tick(result: FrameResult) -> None:
-                    bar.update(1)
-                    fps = pipe.stats.fps
-                    if fps > 0:
-                        bar.set_postfix(fps=f"{fps:.0f}", tracks=len(result.tracks), refresh=False)
-                    if on_frame is not None:
-                        on_frame(result)
-
-                pipe.run(max_frames, tick)
-            error = getattr(src, "error", None)
-        except KeyboardInterrupt:
-            interrupted = True
+        except BaseException:
+            for s in sinks:
+                s.close()
             raise
-        except Exception as exc:
-            error = str(exc)
-            raise
-        finally:
-            if pipe is None:  # a sink failed to open: close the ones that did
-                for s in sinks:
-                    s.close()
-            summary = RunSummary(
-                source=str(spec),
-                detector=detector,
-                tracker=tracker,
-                frames=pipe.stats.frames if pipe else 0,
-                detections=pipe.stats.detections if pipe else 0,
-                tracks=len(pipe.stats.track_ids) if pipe else 0,
-                events=dict(sorted(pipe.stats.events.items())) if pipe else {},
-                fps=round(pipe.stats.fps, 2) if pipe else 0.0,
-                timings=pipe.timing_table() if pipe else {},
-                outputs={k: str(p) for k, p in paths.items() if p.exists()},
-                error=error,
-                interrupted=interrupted,
-                params={"detector": det_params, "tracker": trk_params, "blobs": blob_params},
-            )
-            _write_json_atomic(summary_path, asdict(summary))
-    return summary
+        pipe = Pipeline(src, det, trk, sinks=sinks, detect_size=detect_size)
+        summary = run_job(pipe, summary_path=out / "summary.json", meta=meta, outputs=paths,
+                          desc=f"run {detector}+{tracker}", total=frame_total(src, max_frames),
+                          max_frames=max_frames, progress=progress, on_frame=on_frame)
+    return RunSummary.from_dict(summary)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -15,43 +15,33 @@
   persist, tracks it and recovers it after occlusion.
 
 Outputs in ``--out``: ``track.mp4`` (each frame with the box, coloured by
-state, and a caption) and ``boxes.csv`` with the header
-``frame,x,y,w,h,score,ok,state``: ``frame`` 1-based, ``x,y,w,h`` in the same
-0-based pixel convention as ``--init``, ``ok`` 0/1.  Both files are written
-under temporary names, flushed every frame, and moved to their final names
-when the run ends (also when it stops on an error), so a file under its final
-name is always complete.
+state, and a caption), ``boxes.csv`` with the header
+``frame,x,y,w,h,score,ok,state`` (``frame`` 1-based, ``x,y,w,h`` in the same
+0-based pixel convention as ``--init``, ``ok`` 0/1, ``state`` one of
+``locking``, ``tracking``, ``recovery``; written whole lines at a time, flushed
+every frame), ``events.jsonl`` (the target's lock, loss and recovery) and
+``summary.json``.  The job is a :class:`~livetrack.pipeline.Pipeline`: the
+motion detector (for ``--auto`` / ``--recover``) is its detector stage and the
+machine (:class:`~livetrack.track.target.TargetStage`) its tracker stage.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import itertools
-import json
-import os
-import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 
 from livetrack.errors import ConfigError
-
-#: BGR colours by state in the annotated video
-STATE_COLOURS = {
-    "tracking": (60, 220, 60),
-    "lost": (40, 40, 230),
-    "recovery": (0, 165, 255),
-    "locking": (200, 200, 200),
-}
-CSV_HEADER = ("frame", "x", "y", "w", "h", "score", "ok", "state")
+from livetrack.types import FrameResult
 
 
 @dataclass
 class TrackSummary:
-    """What a ``livetrack track`` run produced."""
+    """What a ``livetrack track`` run produced (also written to ``summary.json``)."""
 
     source: str
     tracker: str
@@ -61,6 +51,8 @@ class TrackSummary:
     tracker_fps: float
     video: str | None
     boxes: str
+    timings: dict[str, dict[str, float]]
+    detect_size: Any = None
     error: str | None = None
 
 
@@ -84,70 +76,14 @@ def parse_init_box(text: str) -> np.ndarray:
     return np.array([x, y, x + w, y + h], dtype=np.float32)
 
 
-class BoxWriter:
-    """CSV rows ``frame,x,y,w,h,score,ok,state``, flushed per frame, atomically renamed on close.
+def _caption(name: str):
+    def caption(result: FrameResult) -> str:
+        r = result.extras.get("target")
+        if r is None:
+            return f"{result.frame.index + 1} {name}"
+        return f"{result.frame.index + 1} {name} {r.state.value} {r.score:.2f}"
 
-    Parameters
-    ----------
-    path : str or Path
-        Final file name; rows go to a hidden ``.partial`` file next to it until
-        :meth:`close`.
-    """
-
-    def __init__(self, path: str | Path) -> None:
-        from livetrack.io.sinks import ensure_dir
-
-        self.path = Path(path)
-        ensure_dir(self.path.parent)
-        self._tmp = self.path.with_name(f".{self.path.stem}.partial{self.path.suffix}")
-        self._file: TextIO | None = open(self._tmp, "w", newline="")  # noqa: SIM115
-        self._csv = csv.writer(self._file)
-        self._csv.writerow(CSV_HEADER)
-        self.rows = 0
-
-    def write(self, frame: int, box: np.ndarray, score: float, ok: bool, state: str) -> None:
-        """One row for 0-based ``frame`` with an ``xyxy`` box (written as ``x,y,w,h``)."""
-        if self._file is None:
-            raise ConfigError(f"{self.path}: box file already closed")
-        x1, y1, x2, y2 = (float(v) for v in np.asarray(box, dtype=np.float64).reshape(4))
-        self._csv.writerow([frame + 1, f"{x1:.2f}", f"{y1:.2f}", f"{x2 - x1:.2f}",
-                            f"{y2 - y1:.2f}", f"{score:.4f}", int(bool(ok)), state])
-        self._file.flush()
-        self.rows += 1
-
-    def close(self) -> None:
-        """Close the file and move it to its final name; safe to call twice."""
-        if self._file is not None:
-            self._file.close()
-            self._file = None
-            os.replace(self._tmp, self.path)
-
-
-def annotate(image: np.ndarray, box: np.ndarray, state: str, score: float, frame: int,
-             tracker: str) -> np.ndarray:
-    """A copy of ``image`` with the box (unless LOCKING with no candidate) and a caption."""
-    import cv2
-
-    from livetrack.draw import draw_caption
-
-    out = image.copy() if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-    b = np.asarray(box, dtype=np.float64).reshape(4)
-    if np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]:
-        x1, y1, x2, y2 = np.round(b).astype(int)
-        cv2.rectangle(out, (x1, y1), (x2, y2), STATE_COLOURS.get(state, (255, 255, 255)), 2)
-    draw_caption(out, f"{frame + 1} {tracker} {state} {score:.2f}")
-    return out
-
-
-def _target_tracker_class() -> Any:
-    try:
-        from livetrack.track.target import TargetTracker
-    except ImportError as exc:
-        raise ConfigError(
-            "--auto/--recover need the lock/track/recover machine (livetrack.track.target), "
-            f"which this build lacks ({exc}); use --init x,y,w,h"
-        ) from None
-    return TargetTracker
+    return caption
 
 
 def run_track(
@@ -163,8 +99,9 @@ def run_track(
     max_frames: int | None = None,
     save_video: bool = True,
     progress: bool = True,
+    detect_size: tuple[int, int] | int | None = None,
 ) -> TrackSummary:
-    """Track one target through ``source``; write ``track.mp4`` and ``boxes.csv`` in ``out_dir``.
+    """Track one target through ``source``; write ``track.mp4``, ``boxes.csv`` and the rest.
 
     Parameters
     ----------
@@ -191,6 +128,8 @@ def run_track(
         Write the annotated video.
     progress : bool
         Show a progress bar on stderr.
+    detect_size : (int, int) or int, optional
+        Working resolution of the motion detector (``auto`` / ``recover``).
 
     Returns
     -------
@@ -200,16 +139,21 @@ def run_track(
     ------
     ConfigError
         For an unknown tracker or parameter, a malformed or empty ``--init``
-        box or one outside the first frame, both or neither of ``init`` and
-        ``auto``, or ``auto`` without the lock / track / recover machine.
-    SourceError
+        box or one outside the first frame, or both or neither of ``init`` and
+        ``auto``.
+    SourceError, OutputError
         When the source cannot be opened or the outputs cannot be written.
     """
-    from livetrack.apps.progress import frame_bar
-    from livetrack.io.sinks import VideoSink, ensure_dir
+    from livetrack.apps.job import run_job
+    from livetrack.detect.scaled import parse_detect_size
+    from livetrack.draw import CaptionAnnotator, TrackAnnotator
+    from livetrack.io.files import ensure_dir
+    from livetrack.io.sinks import AnnotatedVideoSink, BoxesCsvSink, EventLog
     from livetrack.io.sources import open_source
+    from livetrack.pipeline import Pipeline
     from livetrack.track.single.base import check_box
     from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER, SINGLE_TRACKERS
+    from livetrack.track.target import TargetStage, TargetTracker
 
     name = tracker or DEFAULT_SINGLE_TRACKER
     if (init is None) == (not auto):
@@ -220,28 +164,21 @@ def run_track(
         raise ConfigError(f"--max-frames {max_frames}: must be at least 1")
     if detector is not None and not (auto or recover):
         raise ConfigError("--detector applies to --auto and --recover only")
+    detect_size = parse_detect_size(detect_size)
     params = dict(params or {})
     box0 = parse_init_box(init) if isinstance(init, str) else init
-    machine: Any = None
-    single: Any = None
+    motion = None
     if auto or recover:
         from livetrack.detect.motion import MotionDetector
         from livetrack.motion.registry import DEFAULT_MODEL
 
-        cls = _target_tracker_class()
         SINGLE_TRACKERS.build(name, **params)  # unknown names / parameters fail first
-        machine = cls(name, detector=MotionDetector(detector or DEFAULT_MODEL),
-                      tracker_params=params or None)
+        motion = MotionDetector(detector or DEFAULT_MODEL)
+        machine: Any = TargetTracker(name, tracker_params=params or None)
         mode = "auto" if auto else "recover"
     else:
-        single = SINGLE_TRACKERS.build(name, **params)
+        machine = SINGLE_TRACKERS.build(name, **params)
         mode = "init"
-    out = ensure_dir(out_dir)
-    video_path = out / "track.mp4"
-    summary = TrackSummary(str(source), name, mode, 0, 0, 0.0,
-                           str(video_path) if save_video else None, str(out / "boxes.csv"))
-    elapsed = 0.0
-    updates = 0
     with open_source(source) as src:
         first = src.read()
         if first is None:
@@ -251,46 +188,39 @@ def run_track(
                 box0 = check_box(box0, first.image.shape, "--init")
             except ConfigError as exc:
                 raise ConfigError(f"{exc}; --init takes x,y,w,h in pixels of the first frame") from None
-        sink = VideoSink(video_path, fps=src.fps) if save_video else None
-        writer = BoxWriter(out / "boxes.csv")
+        out = ensure_dir(out_dir)
+        paths = {"boxes": out / "boxes.csv", "events": out / "events.jsonl"}
+        if save_video:
+            paths["video"] = out / "track.mp4"
+        stage = TargetStage(machine, init_box=box0)
+        boxes = BoxesCsvSink(paths["boxes"])
+        sinks: list[Any] = [boxes]
         try:
-            with frame_bar(src.frame_count, f"track {name}", progress) as bar:
-                for frame in itertools.chain([first], src):
-                    if max_frames is not None and summary.frames >= max_frames:
-                        break
-                    image, k = frame.image, summary.frames
-                    if k == 0 and box0 is not None:
-                        if machine is not None:
-                            r = machine.init(image, box0)
-                            box, score, ok, state = r.box, r.score, r.ok, str(r.state)
-                        else:
-                            single.init(image, box0)
-                            box, score, ok, state = box0, 1.0, True, "tracking"
-                    else:
-                        t0 = time.perf_counter()
-                        r = (machine or single).update(image)
-                        elapsed += time.perf_counter() - t0
-                        updates += 1
-                        box, score, ok = r.box, float(r.score), bool(r.ok)
-                        if machine is not None:
-                            state = str(r.state)
-                        else:
-                            state = "tracking" if ok else "lost"
-                    writer.write(k, box, float(score), bool(ok), state)
-                    if sink is not None:
-                        sink.write(annotate(image, box, state, float(score), k, name))
-                    summary.frames += 1
-                    summary.ok_frames += int(bool(ok))
-                    bar.update(1)
-        finally:
-            writer.close()
-            if sink is not None:
+            sinks.append(EventLog(paths["events"]))
+            if save_video:
+                sinks.append(AnnotatedVideoSink(
+                    paths["video"], src.fps,
+                    annotators=[TrackAnnotator(0, labels=False, colour_by="state"),
+                                CaptionAnnotator(_caption(name))]))
+        except BaseException:
+            for sink in sinks:
                 sink.close()
-        summary.error = src.error
-    summary.tracker_fps = updates / elapsed if elapsed > 0 else 0.0
-    with open(out / "summary.json", "w") as f:
-        json.dump(asdict(summary), f, indent=2)
-    return summary
+            raise
+        pipe = Pipeline(itertools.chain([first], src), motion, stage, sinks=sinks,
+                        detect_size=detect_size)
+        summary = run_job(
+            pipe, summary_path=out / "summary.json",
+            meta={"source": str(source), "tracker": name, "mode": mode,
+                  "detect_size": detect_size},
+            outputs=paths, desc=f"track {name}", total=src.frame_count, max_frames=max_frames,
+            progress=progress, source=src,
+            extra=lambda: {"ok_frames": boxes.ok_rows,
+                           "tracker_fps": round(pipe.timings["track"].fps, 2),
+                           "video": str(paths["video"]) if save_video else None,
+                           "boxes": str(paths["boxes"])},
+        )
+    keys = {f.name for f in fields(TrackSummary)}
+    return TrackSummary(**{k: v for k, v in summary.items() if k in keys})
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

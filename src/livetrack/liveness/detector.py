@@ -1,6 +1,7 @@
 """Live face liveness: faces detected, tracked, classified and judged per track.
 
-Each frame: the face detector (:mod:`livetrack.detect.faces`) finds faces, the
+Each frame, as the three stages of a :class:`~livetrack.pipeline.Pipeline`:
+the face detector (:mod:`livetrack.detect.faces`) finds faces, the
 project's multi-object tracker (:class:`livetrack.track.multi.MultiTracker`)
 gives each face a stable id, the liveness classifier scores the face crop
 (P(real)), and the track's motion cues (:mod:`livetrack.liveness.cues`:
@@ -29,7 +30,10 @@ from livetrack.detect.faces import FaceDetector, crop_face
 from livetrack.liveness.cues import FusionParams, LivenessDecision, TrackCues, fuse
 from livetrack.liveness.landmarks import eye_aspect_ratio
 from livetrack.liveness.model import LivenessClassifier
-from livetrack.types import Detections, Event
+from livetrack.types import Detections, Event, Frame, FrameResult
+
+#: BGR colours of the per-face labels
+LABEL_COLOURS = {"real": (60, 200, 60), "fake": (40, 40, 230), "unknown": (190, 190, 190)}
 
 #: MultiTracker settings for face boxes: every detection already passed the
 #: face detector's confidence, faces move little between frames, and a face
@@ -81,15 +85,45 @@ class TrackVerdict:
     mean_score: float
 
 
-class LivenessMonitor:
-    """Detect, track and judge every face of a stream, one frame at a time.
+class ConfidentFaces:
+    """A face detector whose faces below ``confidence`` are dropped (a pipeline detector stage).
+
+    Parameters
+    ----------
+    face_detector : FaceDetector
+        Finds the faces.
+    confidence : float
+        Minimum face-detector score.
+    """
+
+    def __init__(self, face_detector: FaceDetector, confidence: float = 0.6) -> None:
+        self.face_detector = face_detector
+        self.confidence = float(confidence)
+
+    @property
+    def name(self) -> str:
+        """The face detector's name."""
+        return getattr(self.face_detector, "name", type(self.face_detector).__name__)
+
+    def detect(self, image: np.ndarray) -> Detections:
+        faces = self.face_detector.detect(image)
+        return faces[faces.score >= self.confidence]
+
+
+class LivenessJudge:
+    """The pipeline analytics step that scores, accumulates and judges every tracked face.
+
+    Reads the frame, the face detections and the face tracks of a
+    :class:`~livetrack.types.FrameResult`; emits ``spoof_detected`` /
+    ``liveness_confirmed`` when a track's decision changes; puts the frame's
+    :class:`FaceLiveness` list in ``result.extras["faces"]`` and a drawable
+    ``#id label score`` per face in ``result.extras["labels"]``
+    (:class:`livetrack.draw.LabelAnnotator`).
 
     Parameters
     ----------
     classifier : LivenessClassifier or None
         Scores each face crop; ``None`` uses the motion cues alone.
-    face_detector : FaceDetector
-        Finds the faces.
     face_mesh : object, optional
         A :class:`livetrack.liveness.landmarks.FaceMesh`; when given, the eye
         aspect ratio of each face feeds the blink cue.
@@ -102,57 +136,34 @@ class LivenessMonitor:
         before it counts in :meth:`verdict`.
     fusion : FusionParams, optional
         Weights and thresholds of the decision.
-    confidence : float
-        Minimum face-detector score.
-    tracker_params : dict, optional
-        Overrides of :data:`FACE_TRACKER_PARAMS`.
     """
 
     def __init__(
         self,
         classifier: LivenessClassifier | None,
-        face_detector: FaceDetector,
         *,
         face_mesh: Any | None = None,
         window: int = 45,
         fps: float = 15.0,
         min_frames: int = 10,
         fusion: FusionParams | None = None,
-        confidence: float = 0.6,
-        tracker_params: dict[str, Any] | None = None,
     ) -> None:
-        from livetrack.track.registry import TRACKERS
-
         self.classifier = classifier
-        self.face_detector = face_detector
         self.face_mesh = face_mesh
         self.window = int(window)
         self.fps = float(fps) if fps and fps > 0 else 15.0
         self.min_frames = int(min_frames)
         self.fusion = fusion or FusionParams()
-        self.confidence = float(confidence)
-        self._tracker = TRACKERS.build("kalman", **{**FACE_TRACKER_PARAMS, **(tracker_params or {})})
         self._tracks: dict[int, _FaceTrack] = {}
         self.frames = 0
 
-    def process(self, image: np.ndarray, index: int, timestamp: float = 0.0
-                ) -> tuple[list[FaceLiveness], list[Event]]:
-        """Judge the faces of one BGR frame.
-
-        Returns
-        -------
-        faces : list of FaceLiveness
-            The tracked faces seen in this frame.
-        events : list of Event
-            ``spoof_detected`` / ``liveness_confirmed`` when a track's decision changes.
-        """
+    def update(self, result: FrameResult) -> list[Event]:
+        """Judge the faces of one frame (see the class docstring)."""
         self.frames += 1
-        faces = self.face_detector.detect(image)
-        faces = faces[faces.score >= self.confidence]
-        tracks = self._tracker.update(Detections(faces.xyxy, faces.score), image=image,
-                                      timestamp=timestamp)
+        image, index, timestamp = result.frame.image, result.frame.index, result.frame.timestamp
+        faces = result.detections
         gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
-        matched = [t for t in tracks if t.detection_index >= 0]
+        matched = [t for t in result.tracks if t.detection_index >= 0]
         crops = [crop_face(image, faces.xyxy[t.detection_index]) for t in matched]
         scores = (self.classifier.predict_real(crops) if self.classifier is not None and crops
                   else np.full(len(crops), np.nan))
@@ -191,7 +202,13 @@ class LivenessMonitor:
             if decision.label != "unknown":
                 state.label = decision.label
             out.append(FaceLiveness(track.id, box, float(p_real), decision, state.frames))
-        return out, events
+        result.extras["faces"] = out
+        result.extras["labels"] = {
+            f.track_id: (f"#{f.track_id} {f.decision.label} {f.decision.score:.2f}",
+                         LABEL_COLOURS.get(f.decision.label, LABEL_COLOURS["unknown"]))
+            for f in out
+        }
+        return events
 
     def tracks(self) -> list[TrackVerdict]:
         """Every face track so far with its majority label over decided frames."""
@@ -213,3 +230,88 @@ class LivenessMonitor:
         if "fake" in labels:
             return "fake"
         return "real" if "real" in labels else "unknown"
+
+
+class LivenessMonitor:
+    """Detect, track and judge every face of a stream: the three pipeline stages together.
+
+    The face detector (:class:`ConfidentFaces`) is the detector stage, the
+    project's :class:`~livetrack.track.multi.MultiTracker` with
+    :data:`FACE_TRACKER_PARAMS` the tracker stage, and :class:`LivenessJudge`
+    the analytics step; :meth:`pipeline` puts them in a
+    :class:`~livetrack.pipeline.Pipeline`, :meth:`process` runs one frame
+    through them.
+
+    Parameters
+    ----------
+    classifier : LivenessClassifier or None
+        Scores each face crop; ``None`` uses the motion cues alone.
+    face_detector : FaceDetector
+        Finds the faces.
+    face_mesh : object, optional
+        A :class:`livetrack.liveness.landmarks.FaceMesh` for the blink cue.
+    window, fps, min_frames, fusion
+        See :class:`LivenessJudge`.
+    confidence : float
+        Minimum face-detector score.
+    tracker_params : dict, optional
+        Overrides of :data:`FACE_TRACKER_PARAMS`.
+    """
+
+    def __init__(
+        self,
+        classifier: LivenessClassifier | None,
+        face_detector: FaceDetector,
+        *,
+        face_mesh: Any | None = None,
+        window: int = 45,
+        fps: float = 15.0,
+        min_frames: int = 10,
+        fusion: FusionParams | None = None,
+        confidence: float = 0.6,
+        tracker_params: dict[str, Any] | None = None,
+    ) -> None:
+        from livetrack.track.registry import TRACKERS
+
+        self.faces = ConfidentFaces(face_detector, confidence)
+        self.tracker = TRACKERS.build("kalman", **{**FACE_TRACKER_PARAMS, **(tracker_params or {})})
+        self.judge = LivenessJudge(classifier, face_mesh=face_mesh, window=window, fps=fps,
+                                   min_frames=min_frames, fusion=fusion)
+        self._pipe: Any = None
+
+    def pipeline(self, source: Any, sinks: Any = (), **options: Any) -> Any:
+        """A :class:`~livetrack.pipeline.Pipeline` of the three stages over ``source``."""
+        from livetrack.pipeline import Pipeline
+
+        return Pipeline(source, self.faces, self.tracker, [self.judge], sinks, **options)
+
+    def process(self, image: np.ndarray, index: int, timestamp: float = 0.0
+                ) -> tuple[list[FaceLiveness], list[Event]]:
+        """Judge the faces of one BGR frame.
+
+        Returns
+        -------
+        faces : list of FaceLiveness
+            The tracked faces seen in this frame.
+        events : list of Event
+            ``spoof_detected`` / ``liveness_confirmed`` when a track's decision changes
+            (and the face tracks' lifecycle events).
+        """
+        if self._pipe is None:
+            self._pipe = self.pipeline(())
+        result = self._pipe.process(Frame(image, index, timestamp))
+        kinds = ("spoof_detected", "liveness_confirmed")
+        return result.extras.get("faces", []), [e for e in result.events if e.kind in kinds]
+
+    @property
+    def frames(self) -> int:
+        """Frames judged so far."""
+        return self.judge.frames
+
+    def tracks(self) -> list[TrackVerdict]:
+        """See :meth:`LivenessJudge.tracks`."""
+        return self.judge.tracks()
+
+    def verdict(self) -> str:
+        """See :meth:`LivenessJudge.verdict`."""
+        return self.judge.verdict()

@@ -63,7 +63,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -80,22 +79,23 @@ from livetrack.track.single.kalman_assist import (
     build_single_tracker,
     clip_box,
 )
-from livetrack.types import Detections, Frame
+from livetrack.types import (
+    TRACK_LOST,
+    TRACK_RECOVERED,
+    TRACK_STARTED,
+    Detections,
+    Event,
+    Frame,
+    Tracks,
+    TrackState,
+)
 
-__all__ = ["TargetResult", "TargetState", "TargetTracker", "Transition"]
+__all__ = ["TargetResult", "TargetStage", "TargetTracker", "Transition"]
 
 _CORE = 0.7  # the search template is the central 70 % of the box (see Appearance.search)
 _MIN_SEARCH_PX = 6  # the low-resolution search keeps the core template at least this big
 _MAX_DETECTIONS = 8  # detections examined per frame in recovery (largest first)
 _MIN_INSIDE = 0.95  # a re-lock candidate has at least this fraction of its box in the image
-
-
-class TargetState(StrEnum):
-    """State of the single-target machine (seed thesis, section 3.2)."""
-
-    LOCKING = "locking"
-    TRACKING = "tracking"
-    RECOVERY = "recovery"
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,7 +113,7 @@ class TargetResult:
         predicting, the candidate's progress ``seen / lock_frames`` while locking.
     ok : bool
         True when ``box`` is a current estimate of the target (state TRACKING).
-    state : TargetState
+    state : TrackState
         State after this frame.
     reason : str
         The reason of the transition made on this frame (e.g. ``"lost: score 0.21 < 0.35
@@ -127,7 +127,7 @@ class TargetResult:
     box: np.ndarray
     score: float
     ok: bool
-    state: TargetState
+    state: TrackState
     reason: str
     frame: int
     changed: bool = False
@@ -138,8 +138,8 @@ class Transition:
     """One state change of the machine: ``before -> after`` at ``frame``, with its reason."""
 
     frame: int
-    before: TargetState
-    after: TargetState
+    before: TrackState
+    after: TrackState
     reason: str
 
 
@@ -203,7 +203,7 @@ class TargetTracker:
 
     Attributes
     ----------
-    state : TargetState
+    state : TrackState
         Current state.
     transitions : list[Transition]
         Every state change so far, oldest first.
@@ -281,7 +281,7 @@ class TargetTracker:
         self.window_growth = float(window_growth)
         self.lowres_width = lowres_width
         self.appearance_rate = float(appearance_rate)
-        self.state = TargetState.LOCKING
+        self.state = TrackState.LOCKING
         self.transitions: list[Transition] = []
         self.kalman: KalmanAssisted | None = None
         self._appearance: Appearance | None = None
@@ -320,34 +320,48 @@ class TargetTracker:
 
     def reset(self) -> None:
         """Forget the target and return to LOCKING (the detector keeps its background)."""
-        self._move(TargetState.LOCKING, "reset")
+        self._move(TrackState.LOCKING, "reset")
         self.kalman = None
         self._appearance = None
         self._drop_chains()
 
     # -------------------------------------------------------------- interface
-    def init(self, image: np.ndarray | Frame, box: np.ndarray | tuple | list) -> TargetResult:
+    def init(self, image: np.ndarray | Frame, box: np.ndarray | tuple | list,
+             detections: Detections | None = None) -> TargetResult:
         """Lock on the target inside ``box`` (``xyxy``) of ``image``; the state becomes TRACKING.
 
-        The frame also goes to the detector (when there is one), so call :meth:`update` from
-        the next frame on.
+        The frame also goes to the detector (when there is one and ``detections``
+        were not given: the detector learns from every frame), so call
+        :meth:`update` from the next frame on.
         """
         image, _ = self._frame_of(image)
         b = check_box(box, image.shape, "TargetTracker.init")
-        if self.detector is not None:
+        if self.detector is not None and detections is None:
             self.detector.detect(image)
         self._lock(image, b, keep_motion=False)
         return self._result(b, 1.0, "locked on the given box")
 
-    def update(self, image: np.ndarray | Frame) -> TargetResult:
-        """Process the next frame and return the target's box, state, confidence and reason."""
+    def update(self, image: np.ndarray | Frame,
+               detections: Detections | None = None) -> TargetResult:
+        """Process the next frame and return the target's box, state, confidence and reason.
+
+        Parameters
+        ----------
+        image : np.ndarray or Frame
+            The frame.
+        detections : Detections, optional
+            This frame's moving objects from a detector run outside the machine
+            (the pipeline's detector stage).  Without them the machine's own
+            ``detector`` sees the frame (one is built when locking needs it).
+        """
         image, _ = self._frame_of(image)
-        if self.detector is None and self.state is TargetState.LOCKING:
-            self.detector = MotionDetector()
-        detections = self.detector.detect(image) if self.detector is not None else None
-        if self.state is TargetState.LOCKING:
+        if detections is None:
+            if self.detector is None and self.state is TrackState.LOCKING:
+                self.detector = MotionDetector()
+            detections = self.detector.detect(image) if self.detector is not None else None
+        if self.state is TrackState.LOCKING:
             return self._step_locking(image, detections)
-        if self.state is TargetState.TRACKING:
+        if self.state is TrackState.TRACKING:
             return self._step_tracking(image)
         return self._step_recovery(image, detections)
 
@@ -429,7 +443,7 @@ class TargetTracker:
         r = self.kalman.update(image)
         if self.kalman.coasting == 0:  # the local tracker re-found it at the prediction
             sim = self.kalman.last_similarity or 0.0
-            self._move(TargetState.TRACKING, f"re-locked: appearance {sim:.2f} (local tracker "
+            self._move(TrackState.TRACKING, f"re-locked: appearance {sim:.2f} (local tracker "
                                              f"at the prediction, after {t} frames)")
             return self._result(r.box, r.score, self.transitions[-1].reason)
         pred = np.asarray(r.box, np.float64)
@@ -440,11 +454,11 @@ class TargetTracker:
             near = np.hypot(*(c_box - c_pred)) <= 2.0 * max(pred[2] - pred[0], pred[3] - pred[1])
             box = box.astype(np.float32)
             self._lock(image, box, keep_motion=bool(near), relock=True)
-            self._move(TargetState.TRACKING, f"re-locked: appearance {score:.2f} ({where}, "
+            self._move(TrackState.TRACKING, f"re-locked: appearance {score:.2f} ({where}, "
                                              f"after {t} frames)")
             return self._result(box, score, self.transitions[-1].reason)
         if t >= self.recovery_timeout:
-            self._move(TargetState.LOCKING, f"timeout: not re-found in {t} frames")
+            self._move(TrackState.LOCKING, f"timeout: not re-found in {t} frames")
             self._drop_chains()
             return self._result(pred.astype(np.float32), 0.0, self.transitions[-1].reason)
         seen = "none" if best is None else f"{best[0]:.2f}"
@@ -531,7 +545,7 @@ class TargetTracker:
             self.kalman.relock(image, box, keep_motion=keep_motion)
         else:
             self.kalman.init(image, box)
-            self._move(TargetState.TRACKING, "")  # reason filled by the caller's result
+            self._move(TrackState.TRACKING, "")  # reason filled by the caller's result
         self._recovery_age = 0
         self._drift = 0
 
@@ -551,7 +565,7 @@ class TargetTracker:
     def _enter_recovery(self) -> None:
         self._recovery_age = 0
         self._drift = 0
-        self._move(TargetState.RECOVERY, "")
+        self._move(TrackState.RECOVERY, "")
 
     def _in_view(self, box: np.ndarray) -> bool:
         h, w = self._shape[:2]
@@ -562,7 +576,7 @@ class TargetTracker:
         self._chain_first = np.zeros((0, 2), np.float64)
         self._chain_count = np.zeros(0, np.int64)
 
-    def _move(self, after: TargetState, reason: str) -> None:
+    def _move(self, after: TrackState, reason: str) -> None:
         self.transitions.append(Transition(self._frame, self.state, after, reason))
         self.state = after
 
@@ -574,9 +588,127 @@ class TargetTracker:
         return TargetResult(
             box=np.asarray(box, np.float32).reshape(4).copy(),
             score=float(np.clip(score, 0.0, 1.0)),
-            ok=self.state is TargetState.TRACKING,
+            ok=self.state is TrackState.TRACKING,
             state=self.state,
             reason=reason,
             frame=self._frame,
             changed=changed,
         )
+
+
+# --------------------------------------------------------------------------- pipeline stage
+
+#: the id of the one target in the stage's Tracks
+TARGET_ID = 1
+
+_EVENTS = {
+    (TrackState.LOCKING, TrackState.TRACKING): TRACK_STARTED,
+    (TrackState.TRACKING, TrackState.RECOVERY): TRACK_LOST,
+    (TrackState.RECOVERY, TrackState.TRACKING): TRACK_RECOVERED,
+}
+
+
+class TargetStage:
+    """The single-target machine (or a bare single-object tracker) as a pipeline tracker stage.
+
+    ``update(detections, image) -> Tracks`` with at most one track (id
+    :data:`TARGET_ID`): TRACKING while the target is followed, RECOVERY while
+    it is searched for (the predicted box), LOCKING with the leading candidate
+    while none is confirmed (none when there is no candidate).  The pipeline's
+    detector feeds the machine's locking and recovery, so the machine needs no
+    detector of its own.  ``last_events`` reports ``track_started`` at each
+    lock, ``track_lost`` and ``track_recovered``; the frame's
+    :class:`TargetResult` (with its reason) is in :attr:`last_result`, and the
+    pipeline copies :attr:`last_extras` (``{"target": result}``) into the frame
+    result's ``extras``.
+
+    Parameters
+    ----------
+    tracker : TargetTracker or SingleTracker
+        The machine, or a bare single-object tracker (it then needs ``init_box``;
+        its ``ok`` maps to TRACKING, a failure to RECOVERY).
+    init_box : array-like, optional
+        ``xyxy`` of the target on the first frame: lock on it instead of locking
+        automatically.
+
+    Examples
+    --------
+    >>> from livetrack.synth import SyntheticScene
+    >>> scene = SyntheticScene(n_frames=3, n_objects=1, seed=1, enter_leave=False, empty_frames=0)
+    >>> image, truth = scene.render(0)
+    >>> stage = TargetStage(TargetTracker("ncc"), init_box=truth.boxes[0])
+    >>> tracks = stage.update(Detections.empty(), image)
+    >>> tracks.id.tolist(), tracks.states()[0].value, [e.kind for e in stage.last_events]
+    ([1], 'tracking', ['track_started'])
+    """
+
+    def __init__(self, tracker: TargetTracker | SingleTracker,
+                 init_box: np.ndarray | tuple | list | None = None) -> None:
+        if not isinstance(tracker, TargetTracker | SingleTracker):
+            raise ConfigError(
+                f"TargetStage: expected a TargetTracker or a SingleTracker, got "
+                f"{type(tracker).__name__}"
+            )
+        if isinstance(tracker, SingleTracker) and init_box is None:
+            raise ConfigError("TargetStage: a bare single-object tracker needs init_box; use "
+                              "TargetTracker for automatic locking")
+        self.tracker = tracker
+        self.init_box = None if init_box is None else np.asarray(init_box, np.float32)
+        self.last_events: list[Event] = []
+        self.last_result: TargetResult | None = None
+        self.last_extras: dict[str, Any] = {}
+        self.frames = 0
+        self.ok_frames = 0
+        self._state = TrackState.LOCKING
+
+    @property
+    def name(self) -> str:
+        """The single-object tracker's registry name."""
+        inner = self.tracker._inner if isinstance(self.tracker, TargetTracker) else self.tracker
+        return getattr(inner, "name", type(inner).__name__)
+
+    def update(self, detections: Detections, image: np.ndarray | None = None) -> Tracks:
+        """Advance the target by one frame; at most one track."""
+        if image is None:
+            raise ConfigError("TargetStage.update needs the frame image")
+        first = self.frames == 0
+        self.frames += 1
+        if isinstance(self.tracker, TargetTracker):
+            if first and self.init_box is not None:
+                r = self.tracker.init(image, self.init_box, detections)
+            else:
+                r = self.tracker.update(image, detections)
+        else:
+            r = self._bare(image, first)
+        self.last_result = r
+        self.last_extras = {"target": r}
+        before, self._state = self._state, r.state
+        self.last_events = []
+        if (before, r.state) in _EVENTS:
+            self.last_events.append(Event(_EVENTS[before, r.state], r.frame, 0.0, TARGET_ID,
+                                          {"box": r.box.astype(np.float64).round(2).tolist(),
+                                           "reason": r.reason}))
+        elif before is not TrackState.LOCKING and r.state is TrackState.LOCKING:
+            self.last_events.append(Event("track_ended", r.frame, 0.0, TARGET_ID,
+                                          {"reason": r.reason}))
+        self.ok_frames += int(r.ok)
+        b = r.box
+        if r.state is TrackState.LOCKING and not (b[2] > b[0] and b[3] > b[1]):
+            return Tracks.empty()
+        return Tracks(b[None], id=[TARGET_ID], state=Tracks.codes([r.state]), score=[r.score])
+
+    def _bare(self, image: np.ndarray, first: bool) -> TargetResult:
+        tracker = self.tracker
+        assert isinstance(tracker, SingleTracker) and self.init_box is not None
+        index = self.frames - 1
+        if first:
+            box = check_box(self.init_box, image.shape, "--init")
+            tracker.init(image, box)
+            return TargetResult(box, 1.0, True, TrackState.TRACKING, "locked on the given box",
+                                index, True)
+        r = tracker.update(image)
+        state = TrackState.TRACKING if r.ok else TrackState.RECOVERY
+        changed = state is not self._state
+        reason = f"tracking: score {float(r.score):.2f}" if r.ok else "lost: the tracker failed"
+        return TargetResult(np.asarray(r.box, np.float32).reshape(4), float(r.score), bool(r.ok),
+                            state, reason, index, changed)

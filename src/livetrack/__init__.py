@@ -2,21 +2,53 @@
 
 The package is organised as a pipeline of small stages (see ``DESIGN``):
 frame sources (:mod:`livetrack.io`), background models (:mod:`livetrack.motion`),
-detectors (:mod:`livetrack.detect`) and evaluation protocols (:mod:`livetrack.eval`).
+detectors (:mod:`livetrack.detect`), trackers (:mod:`livetrack.track`), the
+:class:`Pipeline` that composes them, and evaluation protocols (:mod:`livetrack.eval`).
+
+The public names are loaded lazily (PEP 562): ``import livetrack`` imports
+neither numpy nor OpenCV, and ``livetrack.MultiTracker`` imports only what the
+tracker needs, on first access.  ``__version__`` needs no import at all.
 """
 
-from livetrack.errors import ConfigError, DatasetError, LivetrackError, ModelError, SourceError
-from livetrack.types import Detections, Frame
+from __future__ import annotations
+
+from livetrack._lazy import lazy_exports
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "ConfigError",
-    "DatasetError",
-    "Detections",
-    "Frame",
-    "LivetrackError",
-    "ModelError",
-    "SourceError",
-    "__version__",
-]
+#: public name -> the module that defines it; one line here exports one more name
+_EXPORTS: dict[str, str] = {
+    # errors
+    "LivetrackError": "livetrack.errors",
+    "ConfigError": "livetrack.errors",
+    "DatasetError": "livetrack.errors",
+    "ModelError": "livetrack.errors",
+    "SourceError": "livetrack.errors",
+    # core types
+    "Frame": "livetrack.types",
+    "Detections": "livetrack.types",
+    "Track": "livetrack.types",
+    "TrackState": "livetrack.types",
+    "Event": "livetrack.types",
+    # sources and detectors
+    "open_source": "livetrack.io.sources",
+    "MotionDetector": "livetrack.detect.motion",
+    "build_model": "livetrack.motion.registry",
+    # trackers
+    "MultiTracker": "livetrack.track.multi",
+    "TargetTracker": "livetrack.track.target",
+    # registries (light modules: listing names imports no algorithm)
+    "MODELS": "livetrack.motion.registry",
+    "TRACKERS": "livetrack.track.registry",
+    "SINGLE_TRACKERS": "livetrack.track.single.registry",
+    "FACE_DETECTORS": "livetrack.detect.registry",
+    # pipeline, sinks, event log
+    "Pipeline": "livetrack.pipeline",
+    "AnnotatedVideoSink": "livetrack.pipeline",
+    "MotTracksSink": "livetrack.pipeline",
+    "EventLog": "livetrack.io.events",
+}
+
+__all__ = [*_EXPORTS, "__version__"]
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)

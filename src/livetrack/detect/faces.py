@@ -17,9 +17,10 @@ rows sorted by score (best first), and -- for YuNet -- five keypoints per face.
   OpenCV wheel, so it needs no file from the user.  It has no keypoints.
 
 :func:`build_face_detector` picks one by name (``"auto"``: YuNet when a model
-file is found, else Haar); :data:`FACE_DETECTORS` is the registry that
-``livetrack methods`` documents.  :func:`largest_face` and :func:`crop_face`
-are the helpers the liveness workflow uses to gather one face per frame.
+file is found, else Haar); :data:`FACE_DETECTORS` (defined in the light
+:mod:`livetrack.detect.registry`) is the registry that ``livetrack methods``
+documents.  :func:`largest_face` and :func:`crop_face` are the helpers the
+liveness workflow uses to gather one face per frame.
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ from typing import ClassVar
 import cv2
 import numpy as np
 
+from livetrack.detect.registry import FACE_DETECTOR_CHOICES, FACE_DETECTORS
 from livetrack.errors import ConfigError, ModelError
 from livetrack.motion.base import as_uint8_image
 from livetrack.paths import require_model_file, shared_data_dir
-from livetrack.registry import Registry
 from livetrack.types import Detections
 
 #: environment variable naming a YuNet ``.onnx`` file
@@ -360,18 +361,6 @@ def haar_score(level_weights: np.ndarray) -> np.ndarray:
     """
     w = np.asarray(level_weights, np.float64)
     return (1.0 / (1.0 + np.exp(-(w - HAAR_WEIGHT_CENTRE) / HAAR_WEIGHT_SCALE))).astype(np.float32)
-
-
-FACE_DETECTORS = Registry("face detector")
-FACE_DETECTORS.add(
-    "yunet", "livetrack.detect.faces:YuNetFaceDetector", "YuNet CNN face detector (needs an .onnx)"
-)
-FACE_DETECTORS.add(
-    "haar", "livetrack.detect.faces:HaarFaceDetector", "Viola-Jones Haar cascade (ships with OpenCV)"
-)
-
-#: names accepted by :func:`build_face_detector`
-FACE_DETECTOR_CHOICES = ("auto", *FACE_DETECTORS.names())
 
 
 def build_face_detector(

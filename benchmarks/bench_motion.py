@@ -17,7 +17,7 @@ from pathlib import Path
 import cv2
 
 from livetrack.apps.bench_motion import run_motion_bench
-from livetrack.cli import parse_size
+from livetrack.textvalues import parse_size
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from readme_tables import cpu_name, write_readme_section  # noqa: E402

@@ -1,32 +1,178 @@
+"""Tests of the ``livetrack`` command (livetrack.cli): parsing, dispatch, error policy, startup."""
+
+import ast
+import importlib
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
-from livetrack.cli import main, parse_params, parse_size, parse_value
+import livetrack
+from livetrack import cli
+from livetrack.cli import COMMANDS, build_parser, main
 from livetrack.errors import ConfigError
+from livetrack.motion.registry import MODELS
+from livetrack.track.registry import TRACKERS
+from livetrack.track.single.registry import SINGLE_TRACKERS
+
+SRC = Path(livetrack.__file__).resolve().parents[1]
+APPS = Path(livetrack.__file__).resolve().parent / "apps"
+HEAVY = ("numpy", "cv2")
 
 
-def test_parse_value_and_params():
-    assert parse_value("3") == 3 and parse_value("0.25") == 0.25
-    assert parse_value("True") is True and parse_value("none") is None and parse_value("abc") == "abc"
-    assert parse_params(["a=1", "b=x"]) == {"a": 1, "b": "x"}
-    with pytest.raises(ConfigError, match="expected NAME=VALUE"):
-        parse_params(["oops"])
+def _python(*args: str) -> subprocess.CompletedProcess:
+    """Run this interpreter on the livetrack under test (not an installed copy)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]))
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env,
+                          timeout=120)
 
 
-def test_parse_size():
-    assert parse_size("320x240") == (320, 240)
-    with pytest.raises(ConfigError):
-        parse_size("big")
+def _imported(importtime_stderr: str) -> set[str]:
+    """Top-level packages of the modules an ``-X importtime`` run imported."""
+    return {line.rsplit("|", 1)[-1].strip().split(".")[0]
+            for line in importtime_stderr.splitlines() if line.startswith("import time:")}
 
 
-def test_methods_lists_every_model(capsys):
-    from livetrack.motion.registry import MODELS
+def _help(capsys, *argv: str) -> str:
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, "--help"])
+    assert exc.value.code == 0
+    return capsys.readouterr().out
 
-    assert main(["methods", "--json"]) == 0
-    records = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert [r["name"] for r in records] == MODELS.names()
-    assert sum(r["default"] for r in records) == 1
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["run", "--help"], ["track", "--help"]])
+def test_startup_imports_neither_numpy_nor_opencv(argv):
+    proc = _python("-X", "importtime", "-m", "livetrack", *argv)
+    assert proc.returncode == 0, proc.stderr
+    imported = _imported(proc.stderr)
+    assert "livetrack" in imported  # the parse of -X importtime output works
+    assert not imported & set(HEAVY), sorted(imported & set(HEAVY))
+    assert ("livetrack 0.1.0" if argv == ["--version"] else "usage: livetrack") in proc.stdout
+
+
+def test_every_sub_command_parses_and_helps_without_numpy_or_opencv():
+    script = (
+        "import contextlib, io, sys\n"
+        "from livetrack.cli import COMMANDS, build_parser\n"
+        "for cmd in COMMANDS:\n"
+        "    with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+        "        build_parser().parse_args([*cmd.path, '--help'])\n"
+        "print(len(COMMANDS), sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'cv2')))\n"
+    )
+    proc = _python("-c", script)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == [str(len(COMMANDS)), "[]"]
+
+
+def test_every_command_has_a_handler_in_apps():
+    paths = [c.path for c in COMMANDS]
+    assert len(set(paths)) == len(paths)
+    parser = build_parser()
+    for cmd in COMMANDS:
+        assert cmd.handler.startswith("livetrack.apps."), cmd.handler
+        assert callable(cli.load_handler(cmd.handler)), cmd.handler
+        # the parser routes the words to this handler (required arguments satisfied by dummies)
+        words = {"gt": ["--gt", "g", "--tracks", "t"], "train": ["d", "--model", "texture",
+                 "--out", "o"], "run": ["s", "--model", "m"], "gather": ["v", "--out", "o",
+                 "--label", "real"], "eval": ["d", "--model", "m"]}
+        extra = {("track",): ["s", "--auto"], ("track-detections",): ["d", "--out", "o"],
+                 ("detect",): ["s"], ("eval", "cdnet"): ["s"], ("eval", "sot"): ["s"],
+                 ("eval", "mot"): words["gt"], ("liveness", "gather"): words["gather"],
+                 ("liveness", "train"): words["train"], ("liveness", "eval"): words["eval"],
+                 ("liveness", "run"): words["run"]}.get(cmd.path, [])
+        assert parser.parse_args([*cmd.path, *extra]).handler == cmd.handler
+
+
+def test_apps_never_import_the_cli_nor_define_arguments():
+    for path in sorted(APPS.glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                assert not (node.module or "").startswith("livetrack.cli"), path.name
+            elif isinstance(node, ast.Import):
+                assert not any(a.name.startswith("livetrack.cli") for a in node.names), path.name
+            elif isinstance(node, ast.FunctionDef):
+                assert not (node.name.startswith("add_") and node.name.endswith("arguments")), (
+                    f"{path.name}: {node.name} belongs in livetrack.cli.arguments")
+
+
+def test_cli_defaults_match_the_apps():
+    from livetrack.apps.run import DEFAULT_OUT
+    from livetrack.cli.arguments import RUN_OUT
+
+    assert RUN_OUT == DEFAULT_OUT
+
+
+def test_run_help_names_the_trackers_and_background_models(capsys):
+    out = " ".join(_help(capsys, "run").split())  # argparse wraps the help text
+    for name in TRACKERS.names() + MODELS.names():
+        assert f" {name}," in out or f" {name} " in out, name
+    out = " ".join(_help(capsys, "track-detections").split())
+    assert all(f" {name}" in out for name in TRACKERS.names())
+
+
+def test_track_help_names_the_single_object_trackers(capsys):
+    out = " ".join(_help(capsys, "track").split())
+    for name in SINGLE_TRACKERS.names():
+        assert f" {name}," in out or f" {name} " in out, name
+    out = " ".join(_help(capsys, "eval", "sot").split())
+    assert all(f" {name}" in out for name in SINGLE_TRACKERS.names())
+
+
+def test_liveness_options_come_from_the_registries(capsys):
+    from livetrack.detect.registry import FACE_DETECTOR_CHOICES
+    from livetrack.liveness.registry import LIVENESS_MODELS
+
+    out = _help(capsys, "liveness", "train")
+    assert "{" + ",".join(LIVENESS_MODELS.names()) + "}" in out
+    out = _help(capsys, "liveness", "gather")
+    assert "{" + ",".join(FACE_DETECTOR_CHOICES) + "}" in out
+
+
+def test_library_error_is_one_line_exit_2(monkeypatch, capsys):
+    def handler(args):
+        raise ConfigError("--thing 'x': use y")
+
+    monkeypatch.setattr(cli, "load_handler", lambda target: handler)
+    assert main(["methods"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == "livetrack: error: --thing 'x': use y\n" and captured.out == ""
+
+
+def test_ctrl_c_exits_130(monkeypatch, capsys):
+    def handler(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "load_handler", lambda target: handler)
+    assert main(["methods"]) == 130
+    assert capsys.readouterr().err.strip() == "livetrack: interrupted"
+
+
+def test_a_bug_keeps_its_traceback(monkeypatch):
+    def handler(args):
+        raise RuntimeError("bug")
+
+    monkeypatch.setattr(cli, "load_handler", lambda target: handler)
+    with pytest.raises(RuntimeError, match="bug"):
+        main(["methods"])
+
+
+def test_handler_is_imported_only_when_its_command_runs(monkeypatch, capsys):
+    loaded = []
+    real = importlib.import_module
+
+    def spy(name, *a, **k):
+        loaded.append(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(cli.importlib, "import_module", spy)
+    assert main(["methods", "--kind", "liveness"]) == 0
+    assert loaded[0] == "livetrack.apps.methods"  # the registries load the entries afterwards
+    assert not [n for n in loaded[1:] if n.startswith("livetrack.apps")]
+    assert "texture" in capsys.readouterr().out
 
 
 def test_unknown_method_is_one_line_exit_2(capsys):

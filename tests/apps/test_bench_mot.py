@@ -10,13 +10,13 @@ import pytest
 
 from livetrack.apps import bench_mot
 from livetrack.apps.bench_mot import (
-    add_arguments,
     command,
     mot15_workloads,
     run_mot_bench,
     save_workloads,
     synthetic_workload,
 )
+from livetrack.cli.arguments import add_bench_mot_arguments as add_arguments
 from livetrack.errors import ConfigError
 
 

@@ -7,7 +7,8 @@ import json
 
 import pytest
 
-from livetrack.apps.eval_mot import add_arguments, command
+from livetrack.apps.eval_mot import command
+from livetrack.cli.arguments import add_eval_mot_arguments as add_arguments
 from livetrack.errors import ConfigError, DatasetError, LivetrackError
 from livetrack.io.mot import write_mot_tracks
 

@@ -13,8 +13,6 @@ import pytest
 from livetrack.apps.run import (
     DEFAULT_SCENE,
     MOTION_TRACKER_PARAMS,
-    add_arguments,
-    add_track_detections_arguments,
     build_tracker,
     command,
     run_track,
@@ -22,6 +20,8 @@ from livetrack.apps.run import (
     track_detections,
     track_detections_command,
 )
+from livetrack.cli.arguments import add_run_arguments as add_arguments
+from livetrack.cli.arguments import add_track_detections_arguments
 from livetrack.errors import ConfigError, DatasetError, LivetrackError, SourceError
 from livetrack.io.events import read_events
 from livetrack.io.mot import read_mot_tracks

@@ -12,14 +12,21 @@ import numpy as np
 import pytest
 
 from livetrack.apps import bench_sot, eval_sot, track
+from livetrack.cli import arguments
 from livetrack.errors import ConfigError, DatasetError
 
 KEYS = ["sequence", "tracker", "auc", "precision20", "mean_iou", "fps"]
 
 
 def _parser(module) -> argparse.ArgumentParser:
+    """The parser of the sub-command whose handler is in ``module``."""
+    add = {
+        eval_sot: arguments.add_eval_sot_arguments,
+        bench_sot: arguments.add_bench_sot_arguments,
+        track: arguments.add_track_arguments,
+    }[module]
     p = argparse.ArgumentParser()
-    module.add_arguments(p)
+    add(p)
     return p
 
 

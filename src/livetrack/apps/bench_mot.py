@@ -398,33 +398,6 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options of ``livetrack bench mot`` to ``p``."""
-    p.add_argument(
-        "--repeats",
-        type=int,
-        default=5,
-        help="runs per tracker; the median is reported (default: 5)",
-    )
-    p.add_argument(
-        "--workloads",
-        default="synthetic,mot15",
-        help="comma-separated: synthetic, mot15 (default: both)",
-    )
-    p.add_argument(
-        "--peers",
-        default="motpy,norfair",
-        help="comma-separated peers, or 'none' (default: motpy,norfair)",
-    )
-    p.add_argument(
-        "--tracker", default="kalman", help="livetrack tracker registry name (default: kalman)"
-    )
-    p.add_argument(
-        "--frames", type=int, default=500, help="frames of the synthetic workload (default: 500)"
-    )
-    p.add_argument("--json", action="store_true", help="one JSON object per row")
-
-
 def command(args: argparse.Namespace) -> int:
     """Run ``livetrack bench mot``; prints the table or JSON rows, returns the exit code."""
     peers = (

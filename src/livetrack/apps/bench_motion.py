@@ -8,6 +8,8 @@ median is reported beside OpenCV MOG2 measured in the same run.
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
 import time
 from collections.abc import Sequence
@@ -18,6 +20,7 @@ import numpy as np
 from livetrack.apps.progress import frame_bar
 from livetrack.motion.registry import MODELS, build_model
 from livetrack.paths import shared_data_dir
+from livetrack.textvalues import parse_size
 
 REFERENCE = "mog2"
 
@@ -100,3 +103,21 @@ def format_table(rows: Sequence[dict]) -> str:
     for r in rows:
         lines.append(f"{r['method']:<20}{r['fps']:>10.1f}{r['ms_per_frame']:>10.2f}{r['ratio_to_mog2']:>9.2f}")
     return "\n".join(lines)
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run ``livetrack bench motion``; prints the table or JSON rows, returns the exit code."""
+    methods = args.methods.split(",") if args.methods else None
+    rows = run_motion_bench(
+        size=parse_size(args.size) if args.size else None,
+        methods=methods,
+        frames=args.frames,
+        repeats=args.repeats,
+        progress=not args.quiet,
+    )
+    if args.json:
+        for row in rows:
+            print(json.dumps(row))
+    else:
+        print(format_table(rows))
+    return 0

@@ -155,17 +155,6 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options of ``livetrack bench sot`` to ``p``."""
-    p.add_argument("--trackers", help="comma-separated subset of trackers (default: all; csrt is "
-                   "always measured as the speed reference)")
-    p.add_argument("--sequences", nargs="+", metavar="SEQ_DIR",
-                   help="sequence folders (default: the four shared OTB/VOT sequences)")
-    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
-    p.add_argument("--json", action="store_true", help="one JSON object per tracker")
-    p.add_argument("--quiet", action="store_true", help="no per-sequence progress on stderr")
-
-
 def command(args: argparse.Namespace) -> int:
     """Run ``livetrack bench sot`` and print the table or JSON rows."""
     import sys

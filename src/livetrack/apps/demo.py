@@ -9,6 +9,7 @@ exact boxes (:class:`livetrack.eval.synthetic.TruthScore`).
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,3 +63,17 @@ def run_demo(
     )
     switches = sum(score.id_switches().values())
     return DemoReport(summary, score.coverage, switches, len(scene.objects))
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run ``livetrack demo`` and print the score against the truth and where the outputs are."""
+    report = run_demo(args.out, method=args.method, progress=not args.quiet)
+    s = report.summary
+    print(f"demo: {s.frames} synthetic frames, {s.detector} + {s.tracker}, {s.fps:.0f} fps end to end")
+    print(
+        f"against exact ground truth: {report.coverage:.1%} of object boxes tracked (IoU >= 0.5), "
+        f"{report.id_switches} identity switches over {report.objects} objects"
+    )
+    for name, path in s.outputs.items():
+        print(f"{name + ':':<9}{path}")
+    return 0

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -18,6 +20,7 @@ from livetrack.draw import draw_caption, draw_detections, overlay_mask
 from livetrack.io.sinks import MaskFolderSink, VideoSink, ensure_dir
 from livetrack.io.sources import open_source
 from livetrack.motion.registry import DEFAULT_MODEL, build_model
+from livetrack.textvalues import parse_params
 from livetrack.types import Detections, Frame
 
 #: called after each frame with the frame, its mask and its detections
@@ -135,3 +138,26 @@ def run_detect(
     return summary
 
 
+def command(args: argparse.Namespace) -> int:
+    """Run ``livetrack detect`` and print the counts and where the outputs are."""
+    s = run_detect(
+        args.source,
+        args.method,
+        args.out,
+        params=parse_params(args.param),
+        shadows=args.shadows,
+        illumination=args.illumination,
+        scene_cut=args.scene_cut,
+        max_frames=args.max_frames,
+        save_masks=not args.no_masks,
+        progress=not args.quiet,
+        colors=args.colors,
+    )
+    print(f"{s.frames} frames, {s.detections} detections, {s.model_fps:.0f} fps (model {s.method})")
+    if s.video:
+        print(f"annotated video: {s.video}")
+    if s.masks:
+        print(f"masks:           {s.masks}/")
+    if s.error:
+        print(f"livetrack: warning: {s.error}", file=sys.stderr)
+    return 0

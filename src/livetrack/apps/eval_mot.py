@@ -38,40 +38,6 @@ _COLUMNS = (
 )
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options of ``livetrack eval mot`` to ``p``."""
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument(
-        "--gt", metavar="GT_TXT", help="ground truth of one sequence (frame,id,x,y,w,h,flag,...)"
-    )
-    src.add_argument("--folder", metavar="ROOT", help="MOTChallenge folder with <SEQ>/gt/gt.txt")
-    src.add_argument(
-        "--mot15",
-        action="store_true",
-        help="the MOT15 sequences with ground truth (KITTI-17 from the shared data, "
-        "TUD-Campus from motmetrics)",
-    )
-    p.add_argument(
-        "--tracks",
-        required=True,
-        metavar="TRACKS",
-        help="tracker output: a file with --gt, a folder of <SEQ>.txt with --folder or --mot15",
-    )
-    p.add_argument(
-        "--size", metavar="WxH", help="image size (default: seqinfo.ini or the MOT15 table)"
-    )
-    p.add_argument("--name", help="sequence name with --gt (default: <SEQ> of <SEQ>/gt/gt.txt)")
-    p.add_argument(
-        "--length",
-        type=int,
-        help="frames in the sequence with --gt (default: seqinfo.ini, else last frame)",
-    )
-    p.add_argument(
-        "--sequences", help="comma-separated subset of sequences with --folder or --mot15"
-    )
-    p.add_argument("--json", action="store_true", help="one JSON object per row")
-
-
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
     """A plain-text table of :func:`livetrack.eval.mot.evaluate_mot` results."""
     width = max([len("sequence"), *(len(str(r["sequence"])) for r in rows)]) + 2
@@ -86,8 +52,8 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
 
 def run(args: argparse.Namespace) -> list[dict[str, Any]]:
     """Evaluate what ``args`` names and return the result rows (COMBINED last for a folder)."""
-    from livetrack.cli import parse_size
     from livetrack.eval.mot import evaluate_mot, evaluate_mot15, evaluate_mot_folder
+    from livetrack.textvalues import parse_size
 
     size = parse_size(args.size) if getattr(args, "size", None) else None
     folder, mot15 = getattr(args, "folder", None), getattr(args, "mot15", False)

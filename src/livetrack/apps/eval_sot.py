@@ -25,26 +25,6 @@ from typing import Any
 from livetrack.eval.sot import SotResult
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options of ``livetrack eval sot`` to ``p``."""
-    from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER
-
-    p.add_argument(
-        "seq_dirs", nargs="+", metavar="SEQ_DIR",
-        help="OTB (img/, groundtruth_rect.txt) or VOT (color/, groundtruth.txt) sequence folder(s)",
-    )
-    p.add_argument(
-        "--tracker", default=DEFAULT_SINGLE_TRACKER,
-        help=f"single-object tracker (default: {DEFAULT_SINGLE_TRACKER})",
-    )
-    p.add_argument(
-        "--param", action="append", metavar="NAME=VALUE", help="tracker parameter (repeatable)"
-    )
-    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
-    p.add_argument("--json", action="store_true", help="one JSON object per sequence")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
 def format_table(results: Sequence[SotResult], mean: SotResult | None = None) -> str:
     """A plain-text table of results, with the ``mean`` row last when given."""
     rows = [*results, *([mean] if mean is not None else [])]
@@ -65,10 +45,10 @@ def run(args: argparse.Namespace, emit: Any = None) -> list[SotResult]:
     import cv2
 
     from livetrack.apps.progress import frame_bar
-    from livetrack.cli import parse_params
     from livetrack.errors import ConfigError
     from livetrack.eval.sot import evaluate_sot
     from livetrack.io.sot import read_sot_sequence
+    from livetrack.textvalues import parse_params
     from livetrack.track.single.registry import SINGLE_TRACKERS
 
     params = parse_params(getattr(args, "param", None))

@@ -34,16 +34,6 @@ LABEL_COLOURS = {"real": (60, 200, 60), "fake": (40, 40, 230), "unknown": (190, 
 # --------------------------------------------------------------------------- face detector options
 
 
-def add_face_options(p: argparse.ArgumentParser) -> None:
-    """``--face-detector``, ``--face-model`` and ``--confidence``."""
-    p.add_argument("--face-detector", default="auto", choices=("auto", "yunet", "haar"),
-                   help="auto: YuNet when a model file is found, else OpenCV's Haar cascade")
-    p.add_argument("--face-model", metavar="ONNX",
-                   help="YuNet model file (default: $LIVETRACK_FACE_MODEL or the shared data's)")
-    p.add_argument("--confidence", type=float, default=0.6,
-                   help="minimum face-detector score (default: 0.6)")
-
-
 def face_detector_from(args: argparse.Namespace):
     from livetrack.detect.faces import build_face_detector
 
@@ -55,20 +45,6 @@ def face_detector_from(args: argparse.Namespace):
 
 
 # --------------------------------------------------------------------------- gather
-
-
-def add_gather_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("source", metavar="VIDEO", help="video file, image folder, camera index or URL")
-    p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (crops go to DIR/LABEL/)")
-    p.add_argument("--label", required=True, choices=("real", "fake"), help="class of the faces")
-    p.add_argument("--skip", type=int, default=1, help="examine one frame in N (default: 1)")
-    p.add_argument("--start", type=int, default=0, help="first frame to examine (0-based)")
-    p.add_argument("--end", type=int, help="stop before this frame (0-based)")
-    p.add_argument("--margin", type=float, default=0.0,
-                   help="enlarge each face box by this fraction per side (default: 0)")
-    p.add_argument("--max-crops", type=int, help="stop after writing N crops")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_face_options(p)
 
 
 def gather_command(args: argparse.Namespace) -> int:
@@ -199,21 +175,6 @@ def train_model(
                         scores.report(), plot, extra)
 
 
-def add_train_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and fake/ face crops")
-    p.add_argument("--model", required=True, choices=("texture", "cnn"),
-                   help="texture: LBP + SVM; cnn: small CNN (pip install 'livetrack[train]')")
-    p.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
-    p.add_argument("--val-dir", metavar="DIR", help="held-out crops (default: a split of DATA_DIR)")
-    p.add_argument("--val-fraction", type=float, default=0.25,
-                   help="share held out when no --val-dir is given (default: 0.25)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the split and the training")
-    p.add_argument("--epochs", type=int, help="CNN epochs")
-    p.add_argument("--size", type=int, choices=(32, 64), help="CNN input size")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
 def train_command(args: argparse.Namespace) -> int:
     s = train_model(args.data_dir, args.model, args.out, val_dir=args.val_dir,
                     val_fraction=args.val_fraction, seed=args.seed, epochs=args.epochs,
@@ -244,14 +205,6 @@ def evaluate_model(data_dir: str | Path, model_path: str | Path, threshold: floa
     model = load_model(model_path)
     data = load_crops(data_dir, require_both=False)
     return liveness_scores(data.labels, model.predict_real(data.images), threshold)
-
-
-def add_eval_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and/or fake/ face crops")
-    p.add_argument("--model", required=True, metavar="MODEL", help="model folder from `train`")
-    p.add_argument("--threshold", type=float, default=0.5, help="P(real) threshold (default: 0.5)")
-    p.add_argument("--json", action="store_true",
-                   help="one JSON object: accuracy, apcer, bpcer, acer, n_real, n_fake, confusion")
 
 
 def eval_command(args: argparse.Namespace) -> int:
@@ -370,24 +323,6 @@ def run_liveness(
                       0 if log is None else log.count, frames / t_proc if t_proc else 0.0,
                       str(video.path) if video is not None and video.frames else None,
                       str(log.path) if log is not None else None, error)
-
-
-def add_run_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("source", metavar="SOURCE", help="video file, image folder, camera index or URL")
-    p.add_argument("--model", required=True, metavar="MODEL",
-                   help="model folder from `train`, or 'none' for motion cues only")
-    p.add_argument("--out", metavar="DIR", help="write liveness.mp4 and events.jsonl here")
-    p.add_argument("--face-mesh", metavar="TFLITE",
-                   help="Face Mesh model for blinks (default: $LIVETRACK_FACE_MESH or the shared data's)")
-    p.add_argument("--no-blinks", action="store_true", help="skip the blink cue (no Face Mesh)")
-    p.add_argument("--window", type=int, default=45, help="frames per decision (default: 45)")
-    p.add_argument("--min-frames", type=int, default=10,
-                   help="frames before a track is judged (default: 10)")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
-    p.add_argument("--no-video", action="store_true", help="events only")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_face_options(p)
 
 
 def run_command(args: argparse.Namespace) -> int:

@@ -321,28 +321,9 @@ def run_track(
     return summary
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Options of ``livetrack run``."""
-    default_tracker = _default_tracker()
-    p.add_argument("source", nargs="?", default=None,
-                   help="video file, image folder or glob, camera index, rtsp/http URL or "
-                        "'synth:...' (default: the built-in synthetic scene)")
-    p.add_argument("--detector", default=DEFAULT_MODEL,
-                   help=f"background model (default: {DEFAULT_MODEL}; see `livetrack methods`)")
-    p.add_argument("--tracker", default=default_tracker,
-                   help=f"multi-object tracker (default: {default_tracker})")
-    p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: ./{DEFAULT_OUT})")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
-                        "(repeatable)")
-    p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
 def command(args: argparse.Namespace) -> int:
     """``livetrack run``: print where the outputs are; 0 on success."""
-    from livetrack.cli import parse_params
+    from livetrack.textvalues import parse_params
 
     s = run_track(
         args.source,
@@ -474,27 +455,9 @@ def track_detections(
             "updates_per_s": round(n / elapsed, 1) if elapsed > 0 else 0.0, "out": str(out_path)}
 
 
-def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
-    """Options of ``livetrack track-detections``."""
-    default_tracker = _default_tracker()
-    p.add_argument("det_txt", metavar="DET_TXT", help="MOTChallenge detection file (det.txt)")
-    p.add_argument("--out", required=True, metavar="TRACKS_TXT", help="tracks file to write")
-    p.add_argument("--tracker", default=default_tracker,
-                   help=f"multi-object tracker (default: {default_tracker})")
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="tracker parameter (repeatable)")
-    p.add_argument("--frames", type=int,
-                   help="sequence length (default: seqinfo.ini / known MOT15 length, else the last "
-                        "frame with a detection)")
-    p.add_argument("--size", metavar="WxH",
-                   help="image size (default: from seqinfo.ini or the known MOT15 sequences)")
-    p.add_argument("--offline", action="store_true",
-                   help="offline pass: interpolate gaps, drop short tracks")
-
-
 def track_detections_command(args: argparse.Namespace) -> int:
     """``livetrack track-detections``: print the counts; 0 on success."""
-    from livetrack.cli import parse_params, parse_size
+    from livetrack.textvalues import parse_params, parse_size
 
     r = track_detections(args.det_txt, args.out, args.tracker, params=parse_params(args.param),
                          frames=args.frames, size=parse_size(args.size) if args.size else None,

@@ -293,36 +293,11 @@ def run_track(
     return summary
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the options of ``livetrack track`` to ``p``."""
-    from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER
-
-    p.add_argument("source", help="video file, image folder or glob, camera index, URL, or 'synth'")
-    p.add_argument("--tracker", default=DEFAULT_SINGLE_TRACKER,
-                   help=f"single-object tracker (default: {DEFAULT_SINGLE_TRACKER})")
-    how = p.add_mutually_exclusive_group(required=True)
-    how.add_argument("--init", metavar="X,Y,W,H",
-                     help="the target's box on the first frame, pixels (0-based corner, size)")
-    how.add_argument("--auto", action="store_true",
-                     help="lock onto the first persistent moving object, track it, recover it")
-    p.add_argument("--recover", action="store_true",
-                   help="with --init: search for the target again after it is lost")
-    p.add_argument("--detector", metavar="METHOD",
-                   help="background model of the motion detector for --auto/--recover")
-    p.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="tracker parameter (repeatable)")
-    p.add_argument("--out", default="livetrack_track",
-                   help="output folder (default: ./livetrack_track)")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
-    p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
 def command(args: argparse.Namespace) -> int:
     """Run ``livetrack track`` and print where the outputs are."""
     import sys
 
-    from livetrack.cli import parse_params
+    from livetrack.textvalues import parse_params
 
     s = run_track(
         args.source,

@@ -1,0 +1,298 @@
+"""The options of every ``livetrack`` sub-command: pure argparse, nothing heavy imported.
+
+One ``add_<command>_arguments(parser)`` per sub-command.  Defaults and the names
+listed in the help come from the registries (:mod:`livetrack.motion.registry`,
+:mod:`livetrack.track.registry`, :mod:`livetrack.track.single.registry`,
+:mod:`livetrack.detect.registry`, :mod:`livetrack.liveness.registry`) and
+:mod:`livetrack.catalog`, which import neither numpy nor OpenCV, so that
+``livetrack --help`` and ``livetrack run --help`` start fast.  Names are listed in
+the help rather than enforced with ``choices``: an unknown name reaches the
+library, whose one-line error lists the choices (exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from livetrack.catalog import FAMILIES, KINDS
+from livetrack.detect.registry import FACE_DETECTOR_AUTO, FACE_DETECTOR_CHOICES
+from livetrack.liveness.registry import LIVENESS_MODELS
+from livetrack.motion.registry import DEFAULT_MODEL, MODELS
+from livetrack.registry import Registry
+from livetrack.track.registry import DEFAULT_TRACKER, TRACKERS
+from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER, SINGLE_TRACKERS
+
+#: ``livetrack run --out`` default: ``livetrack.apps.run.DEFAULT_OUT``, spelt here because that
+#: module imports numpy
+RUN_OUT = "livetrack_run"
+
+
+def _names(registry: Registry) -> str:
+    return ", ".join(registry.names())
+
+
+def _model_help(what: str = "background model") -> str:
+    return f"{what}: {_names(MODELS)} (default: {DEFAULT_MODEL}; see `livetrack methods --kind models`)"
+
+
+def _tracker_help() -> str:
+    return (f"multi-object tracker: {_names(TRACKERS)} (default: {DEFAULT_TRACKER}; "
+            "see `livetrack methods --kind trackers`)")
+
+
+def _single_help() -> str:
+    return (f"single-object tracker: {_names(SINGLE_TRACKERS)} (default: {DEFAULT_SINGLE_TRACKER}; "
+            "see `livetrack methods --kind single`)")
+
+
+def _model_options(p: argparse.ArgumentParser) -> None:
+    """``--param`` and the options every background model takes (see ``build_model``)."""
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help="model parameter (repeatable)")
+    p.add_argument("--shadows", action="store_true", help="mark shadows (HSV rule, Cucchiara et al. 2003)")
+    p.add_argument("--illumination", action="store_true", help="compensate global illumination changes")
+    p.add_argument("--scene-cut", action="store_true", help="re-learn after a scene cut (Nagasaka & Tanaka)")
+
+
+def _face_options(p: argparse.ArgumentParser) -> None:
+    """``--face-detector``, ``--face-model`` and ``--confidence``."""
+    p.add_argument("--face-detector", default="auto", choices=FACE_DETECTOR_CHOICES,
+                   help=f"{FACE_DETECTOR_AUTO} (default); haar is OpenCV's Viola-Jones cascade; "
+                        "see `livetrack methods --kind faces`")
+    p.add_argument("--face-model", metavar="ONNX",
+                   help="YuNet model file (default: $LIVETRACK_FACE_MODEL or the shared data's)")
+    p.add_argument("--confidence", type=float, default=0.6,
+                   help="minimum face-detector score (default: 0.6)")
+
+
+# --------------------------------------------------------------------------- main jobs
+
+
+def add_demo_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack demo``."""
+    p.add_argument("--out", default="livetrack_demo", help="output folder (default: ./livetrack_demo)")
+    p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_methods_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack methods``."""
+    kinds = "; ".join(f"{k}: {f.title}" for k, f in FAMILIES.items())
+    p.add_argument("name", nargs="?", metavar="NAME",
+                   help="show one entry with parameter docs (every registry is searched)")
+    p.add_argument("--kind", choices=KINDS, help=f"list one registry only ({kinds})")
+    p.add_argument("--json", action="store_true", help="one JSON object per entry, with a kind field")
+
+
+def add_detect_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack detect``."""
+    p.add_argument("source", help="video file, image folder or glob, camera index, rtsp/http URL, or 'synth'")
+    p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
+    p.add_argument("--out", default="livetrack_out", help="output folder (default: ./livetrack_out)")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--no-masks", action="store_true", help="do not write per-frame mask PNGs")
+    p.add_argument("--colors", metavar="TOML", help="HSV colour-rule classes instead of a background model "
+                   "(example: src/livetrack/data/color_classes.toml)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _model_options(p)
+
+
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack run``."""
+    p.add_argument("source", nargs="?", default=None,
+                   help="video file, image folder or glob, camera index, rtsp/http URL or "
+                        "'synth:...' (default: the built-in synthetic scene)")
+    p.add_argument("--detector", default=DEFAULT_MODEL, help=_model_help())
+    p.add_argument("--tracker", default=DEFAULT_TRACKER, help=_tracker_help())
+    p.add_argument("--out", default=RUN_OUT, help=f"output folder (default: ./{RUN_OUT})")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
+                        "(repeatable)")
+    p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack track-detections``."""
+    p.add_argument("det_txt", metavar="DET_TXT", help="MOTChallenge detection file (det.txt)")
+    p.add_argument("--out", required=True, metavar="TRACKS_TXT", help="tracks file to write")
+    p.add_argument("--tracker", default=DEFAULT_TRACKER, help=_tracker_help())
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="tracker parameter (repeatable)")
+    p.add_argument("--frames", type=int,
+                   help="sequence length (default: seqinfo.ini / known MOT15 length, else the last "
+                        "frame with a detection)")
+    p.add_argument("--size", metavar="WxH",
+                   help="image size (default: from seqinfo.ini or the known MOT15 sequences)")
+    p.add_argument("--offline", action="store_true",
+                   help="offline pass: interpolate gaps, drop short tracks")
+
+
+def add_track_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack track``."""
+    p.add_argument("source", help="video file, image folder or glob, camera index, URL, or 'synth'")
+    p.add_argument("--tracker", default=DEFAULT_SINGLE_TRACKER, help=_single_help())
+    how = p.add_mutually_exclusive_group(required=True)
+    how.add_argument("--init", metavar="X,Y,W,H",
+                     help="the target's box on the first frame, pixels (0-based corner, size)")
+    how.add_argument("--auto", action="store_true",
+                     help="lock onto the first persistent moving object, track it, recover it")
+    p.add_argument("--recover", action="store_true",
+                   help="with --init: search for the target again after it is lost")
+    p.add_argument("--detector", metavar="METHOD",
+                   help=_model_help("background model of the motion detector for --auto/--recover"))
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="tracker parameter (repeatable)")
+    p.add_argument("--out", default="livetrack_track",
+                   help="output folder (default: ./livetrack_track)")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+# --------------------------------------------------------------------------- eval
+
+
+def add_eval_cdnet_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack eval cdnet``."""
+    p.add_argument("seq_dirs", nargs="+", metavar="SEQ_DIR", help="CDnet sequence folder(s)")
+    p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
+    p.add_argument("--json", action="store_true", help="one JSON object per sequence")
+    p.add_argument("--max-frames", type=int, help="evaluate only up to frame N (quick check)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _model_options(p)
+
+
+def add_eval_mot_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack eval mot``."""
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--gt", metavar="GT_TXT",
+                     help="ground truth of one sequence (frame,id,x,y,w,h,flag,...)")
+    src.add_argument("--folder", metavar="ROOT", help="MOTChallenge folder with <SEQ>/gt/gt.txt")
+    src.add_argument("--mot15", action="store_true",
+                     help="the MOT15 sequences with ground truth (KITTI-17 from the shared data, "
+                          "TUD-Campus from motmetrics)")
+    p.add_argument("--tracks", required=True, metavar="TRACKS",
+                   help="tracker output: a file with --gt, a folder of <SEQ>.txt with --folder or --mot15")
+    p.add_argument("--size", metavar="WxH", help="image size (default: seqinfo.ini or the MOT15 table)")
+    p.add_argument("--name", help="sequence name with --gt (default: <SEQ> of <SEQ>/gt/gt.txt)")
+    p.add_argument("--length", type=int,
+                   help="frames in the sequence with --gt (default: seqinfo.ini, else last frame)")
+    p.add_argument("--sequences", help="comma-separated subset of sequences with --folder or --mot15")
+    p.add_argument("--json", action="store_true", help="one JSON object per row")
+
+
+def add_eval_sot_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack eval sot``."""
+    p.add_argument("seq_dirs", nargs="+", metavar="SEQ_DIR",
+                   help="OTB (img/, groundtruth_rect.txt) or VOT (color/, groundtruth.txt) "
+                        "sequence folder(s)")
+    p.add_argument("--tracker", default=DEFAULT_SINGLE_TRACKER, help=_single_help())
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="tracker parameter (repeatable)")
+    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
+    p.add_argument("--json", action="store_true", help="one JSON object per sequence")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+# --------------------------------------------------------------------------- liveness
+
+
+def add_liveness_gather_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack liveness gather``."""
+    p.add_argument("source", metavar="VIDEO", help="video file, image folder, camera index or URL")
+    p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (crops go to DIR/LABEL/)")
+    p.add_argument("--label", required=True, choices=("real", "fake"), help="class of the faces")
+    p.add_argument("--skip", type=int, default=1, help="examine one frame in N (default: 1)")
+    p.add_argument("--start", type=int, default=0, help="first frame to examine (0-based)")
+    p.add_argument("--end", type=int, help="stop before this frame (0-based)")
+    p.add_argument("--margin", type=float, default=0.0,
+                   help="enlarge each face box by this fraction per side (default: 0)")
+    p.add_argument("--max-crops", type=int, help="stop after writing N crops")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _face_options(p)
+
+
+def add_liveness_train_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack liveness train``."""
+    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and fake/ face crops")
+    p.add_argument("--model", required=True, choices=LIVENESS_MODELS.names(),
+                   help="texture: LBP + SVM; cnn: small CNN (pip install 'livetrack[train]'); "
+                        "see `livetrack methods --kind liveness`")
+    p.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
+    p.add_argument("--val-dir", metavar="DIR", help="held-out crops (default: a split of DATA_DIR)")
+    p.add_argument("--val-fraction", type=float, default=0.25,
+                   help="share held out when no --val-dir is given (default: 0.25)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the split and the training")
+    p.add_argument("--epochs", type=int, help="CNN epochs")
+    p.add_argument("--size", type=int, choices=(32, 64), help="CNN input size")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_liveness_eval_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack liveness eval``."""
+    p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and/or fake/ face crops")
+    p.add_argument("--model", required=True, metavar="MODEL", help="model folder from `train`")
+    p.add_argument("--threshold", type=float, default=0.5, help="P(real) threshold (default: 0.5)")
+    p.add_argument("--json", action="store_true",
+                   help="one JSON object: accuracy, apcer, bpcer, acer, n_real, n_fake, confusion")
+
+
+def add_liveness_run_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack liveness run``."""
+    p.add_argument("source", metavar="SOURCE", help="video file, image folder, camera index or URL")
+    p.add_argument("--model", required=True, metavar="MODEL",
+                   help="model folder from `train`, or 'none' for motion cues only")
+    p.add_argument("--out", metavar="DIR", help="write liveness.mp4 and events.jsonl here")
+    p.add_argument("--face-mesh", metavar="TFLITE",
+                   help="Face Mesh model for blinks (default: $LIVETRACK_FACE_MESH or the shared data's)")
+    p.add_argument("--no-blinks", action="store_true", help="skip the blink cue (no Face Mesh)")
+    p.add_argument("--window", type=int, default=45, help="frames per decision (default: 45)")
+    p.add_argument("--min-frames", type=int, default=10,
+                   help="frames before a track is judged (default: 10)")
+    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--no-video", action="store_true", help="events only")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _face_options(p)
+
+
+# --------------------------------------------------------------------------- bench
+
+
+def add_bench_motion_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack bench motion``."""
+    p.add_argument("--size", help="frame size WxH (default: CDnet highway 320x240 if present, else synthetic)")
+    p.add_argument("--methods", help=f"comma-separated subset of {_names(MODELS)} (default: all)")
+    p.add_argument("--frames", type=int, default=200, help="frames per run (default: 200)")
+    p.add_argument("--repeats", type=int, default=3, help="runs per model; the median is reported (default: 3)")
+    p.add_argument("--json", action="store_true", help="one JSON object per model")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def add_bench_mot_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack bench mot``."""
+    p.add_argument("--repeats", type=int, default=5,
+                   help="runs per tracker; the median is reported (default: 5)")
+    p.add_argument("--workloads", default="synthetic,mot15",
+                   help="comma-separated: synthetic, mot15 (default: both)")
+    p.add_argument("--peers", default="motpy,norfair",
+                   help="comma-separated peers, or 'none' (default: motpy,norfair)")
+    p.add_argument("--tracker", default="kalman",
+                   help=f"livetrack multi-object tracker: {_names(TRACKERS)} (default: kalman)")
+    p.add_argument("--frames", type=int, default=500,
+                   help="frames of the synthetic workload (default: 500)")
+    p.add_argument("--json", action="store_true", help="one JSON object per row")
+
+
+def add_bench_sot_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack bench sot``."""
+    p.add_argument("--trackers",
+                   help=f"comma-separated subset of {_names(SINGLE_TRACKERS)} (default: all; csrt "
+                        "is always measured as the speed reference)")
+    p.add_argument("--sequences", nargs="+", metavar="SEQ_DIR",
+                   help="sequence folders (default: the four shared OTB/VOT sequences)")
+    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
+    p.add_argument("--json", action="store_true", help="one JSON object per tracker")
+    p.add_argument("--quiet", action="store_true", help="no per-sequence progress on stderr")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -19,6 +21,7 @@ from livetrack.io.sinks import AnnotatedVideoSink, MaskFolderSink
 from livetrack.io.sources import open_source
 from livetrack.motion.registry import DEFAULT_MODEL, build_model
 from livetrack.pipeline import Pipeline
+from livetrack.textvalues import parse_params
 from livetrack.types import Detections, Frame, FrameResult
 
 #: called after each frame with the frame, its mask and its detections
@@ -135,3 +138,28 @@ def run_detect(
     summary["masks"] = summary["outputs"].get("masks") if save_masks and pipe.stats.frames else None
     names = {f.name for f in fields(DetectSummary)}
     return DetectSummary(**{k: v for k, v in summary.items() if k in names})
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run ``livetrack detect`` and print the counts and where the outputs are."""
+    s = run_detect(
+        args.source,
+        args.method,
+        args.out,
+        params=parse_params(args.param),
+        shadows=args.shadows,
+        illumination=args.illumination,
+        scene_cut=args.scene_cut,
+        max_frames=args.max_frames,
+        save_masks=not args.no_masks,
+        progress=not args.quiet,
+        colors=args.colors,
+    )
+    print(f"{s.frames} frames, {s.detections} detections, {s.model_fps:.0f} fps (model {s.method})")
+    if s.video:
+        print(f"annotated video: {s.video}")
+    if s.masks:
+        print(f"masks:           {s.masks}/")
+    if s.error:
+        print(f"livetrack: warning: {s.error}", file=sys.stderr)
+    return 0

@@ -154,6 +154,8 @@ def command(args: argparse.Namespace) -> int:
         save_masks=not args.no_masks,
         progress=not args.quiet,
         colors=args.colors,
+        video=not args.no_video,
+        detect_size=args.detect_size,
     )
     print(f"{s.frames} frames, {s.detections} detections, {s.model_fps:.0f} fps (model {s.method})")
     if s.video:

@@ -321,7 +321,8 @@ def run_command(args: argparse.Namespace) -> int:
                      face_mesh=False if args.no_blinks else args.face_mesh,
                      confidence=args.confidence, window=args.window, min_frames=args.min_frames,
                      max_frames=args.max_frames, save_video=not args.no_video,
-                     progress=not args.quiet and not args.json)
+                     progress=not args.quiet and not args.json,
+                     detect_size=getattr(args, "detect_size", None))
     if args.json:
         print(json.dumps(asdict(s)))
         return 0

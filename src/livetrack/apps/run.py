@@ -68,10 +68,6 @@ def _trackers():
     return TRACKERS, DEFAULT_TRACKER
 
 
-def _default_tracker() -> str:
-    return _trackers()[1]
-
-
 def tracker_parameter_names(name: str) -> set[str]:
     """Keyword parameters tracker ``name`` accepts (a preset forwarding ``**params`` to
     :class:`~livetrack.track.multi.MultiTracker` accepts the tracker's too)."""
@@ -302,6 +298,7 @@ def command(args: argparse.Namespace) -> int:
         max_frames=args.max_frames,
         progress=not args.quiet,
         video=not getattr(args, "no_video", False),
+        detect_size=getattr(args, "detect_size", None),
     )
     counts = ", ".join(f"{k.removeprefix('track_')} {v}" for k, v in s.events.items()) or "none"
     print(f"{s.frames} frames, {s.detections} detections, {s.tracks} tracks, {s.fps:.0f} fps "

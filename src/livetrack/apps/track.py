@@ -241,6 +241,7 @@ def command(args: argparse.Namespace) -> int:
         max_frames=getattr(args, "max_frames", None),
         save_video=not getattr(args, "no_video", False),
         progress=not getattr(args, "quiet", False),
+        detect_size=getattr(args, "detect_size", None),
     )
     print(f"{s.frames} frames, target found in {s.ok_frames}, {s.tracker_fps:.0f} fps "
           f"(tracker {s.tracker}, {s.mode})")

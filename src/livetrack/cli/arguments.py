@@ -67,6 +67,12 @@ def _face_options(p: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- main jobs
 
 
+def _detect_size_option(p: argparse.ArgumentParser, what: str = "the detector") -> None:
+    p.add_argument("--detect-size", metavar="WxH|H",
+                   help=f"run {what} on a downscaled copy of each frame (e.g. 320x180, or a "
+                        "height such as 180); boxes, tracks and outputs stay at full resolution")
+
+
 def add_demo_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack demo``."""
     p.add_argument("--out", default="livetrack_demo", help="output folder (default: ./livetrack_demo)")
@@ -90,6 +96,8 @@ def add_detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="livetrack_out", help="output folder (default: ./livetrack_out)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
     p.add_argument("--no-masks", action="store_true", help="do not write per-frame mask PNGs")
+    p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
+    _detect_size_option(p)
     p.add_argument("--colors", metavar="TOML", help="HSV colour-rule classes instead of a background model "
                    "(example: src/livetrack/data/color_classes.toml)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -109,6 +117,7 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
                    help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
                         "(repeatable)")
     p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
+    _detect_size_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -147,6 +156,7 @@ def add_track_arguments(p: argparse.ArgumentParser) -> None:
                    help="output folder (default: ./livetrack_track)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
     p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
+    _detect_size_option(p, "the motion detector of --auto/--recover")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -253,6 +263,7 @@ def add_liveness_run_arguments(p: argparse.ArgumentParser) -> None:
                    help="frames before a track is judged (default: 10)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
     p.add_argument("--no-video", action="store_true", help="events only")
+    _detect_size_option(p, "the face detector")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _face_options(p)
@@ -296,3 +307,18 @@ def add_bench_sot_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
     p.add_argument("--json", action="store_true", help="one JSON object per tracker")
     p.add_argument("--quiet", action="store_true", help="no per-sequence progress on stderr")
+
+
+def add_bench_pipeline_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack bench pipeline``."""
+    p.add_argument("--sizes", help="comma-separated frame sizes WxH (default: 640x360,1280x720,"
+                                   "1920x1080)")
+    p.add_argument("--frames", type=int, default=200, help="frames per clip (default: 200)")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="runs per row; the median is reported (default: 3)")
+    p.add_argument("--detect-height", type=int, default=180,
+                   help="working height of the --detect-size rows (default: 180)")
+    p.add_argument("--workdir", metavar="DIR",
+                   help="keep the generated clips and outputs here (default: a temporary folder)")
+    p.add_argument("--json", action="store_true", help="one JSON object per size")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")

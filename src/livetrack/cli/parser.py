@@ -91,6 +91,8 @@ COMMANDS: tuple[Command, ...] = (
             a.add_bench_mot_arguments, f"{_A}.bench_mot:command"),
     Command(("bench", "sot"), "every single-object tracker on the SOT sequences beside OpenCV CSRT",
             a.add_bench_sot_arguments, f"{_A}.bench_sot:command"),
+    Command(("bench", "pipeline"), "end-to-end fps of `livetrack run` beside decode-only fps, "
+            "at three frame sizes", a.add_bench_pipeline_arguments, f"{_A}.bench_pipeline:command"),
 )
 
 

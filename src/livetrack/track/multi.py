@@ -33,8 +33,9 @@ tracks still unmatched that were tracked in the previous frame (ByteTrack,
 Zhang et al., ECCV 2022); correct the matched tracks; start LOCKING tracks on
 the unmatched confident detections; advance the lifecycle.  Everything is
 array arithmetic over all tracks (``backend="numpy"``) or the same arithmetic
-in six compiled kernels (``backend="numba"``, several times faster because a
-video frame has few tracks and numpy's per-call overhead dominates); the only
+in six compiled kernels (``backend="numba"``, :mod:`livetrack.track.kernels`, several
+times faster because a video frame has few tracks and numpy's per-call overhead
+dominates); the only
 Python loops build the returned :class:`~livetrack.types.Track` objects and
 the events.
 
@@ -63,6 +64,29 @@ from livetrack.track.assignment import (
     mahalanobis_cost,
 )
 from livetrack.track.kalman import MOTION_MODELS, SIZE_MODES, BatchKalman, xyxy_to_z, z_to_xyxy
+from livetrack.track.kernels import (
+    AGE,
+    BOX,
+    BUFFER_CAP,
+    COAST_DECAY,
+    DIR_TRAVEL,
+    FIT,
+    FIT_MEMORY,
+    HITS,
+    ID,
+    LOCKING,
+    MISSES,
+    N_FLOAT,
+    N_INT,
+    NEXT_STATE,
+    RECOVERY,
+    REF,
+    SCORE,
+    SHRINK,
+    STATE,
+    TRACKING,
+    numba_kernels,
+)
 from livetrack.types import Detections, Event, Track, TrackState
 
 __all__ = ["MultiTracker", "COSTS"]
@@ -75,329 +99,7 @@ COSTS: dict[str, float] = {
     "mahalanobis": chi2_gate(4, 0.99),  # squared Mahalanobis distance
 }
 
-_LOCKING, _TRACKING, _RECOVERY = 0, 1, 2
 _STATES = (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY)
-_COAST_DECAY = 0.9  # reported score factor per coasted frame
-_FIT_MEMORY = 0.3  # weight of the newest prediction IoU in a track's running fit
-_BUFFER_CAP = 4  # recovery_buffer grows for at most this many missed frames
-_SHRINK = 0.9  # a match whose box area is below this times the remembered size keeps that size
-_DIR_TRAVEL = 0.25  # check the direction of a recovery match once the coasted travel exceeds
-# this many remembered box sizes (a slow track may reappear on any side)
-# columns of the integer and float bookkeeping arrays (one row per live track)
-_ID, _ST, _HITS, _MISS, _AGE = range(5)
-_SCORE, _FIT = 0, 1  # then the last matched detection box in columns 2:6
-_REF = 6  # remembered (pre-occlusion) width and height in columns 6:8
-_NF = 8
-
-#: next state indexed by ``state * 4 + matched * 2 + (hits >= min_hits)``
-_NEXT_STATE = np.array(
-    [
-        _LOCKING, _LOCKING, _LOCKING, _TRACKING,  # LOCKING: confirmed once matched enough
-        _RECOVERY, _RECOVERY, _TRACKING, _TRACKING,  # TRACKING: lost when unmatched
-        _RECOVERY, _RECOVERY, _TRACKING, _TRACKING,  # RECOVERY: recovered when matched
-    ],
-    np.int64,
-)
-
-
-# ------------------------------------------------------------------ compiled kernels
-# The same arithmetic as the numpy path, written as loops for numba (``backend="numba"``):
-# on the few tracks of a video frame, numpy spends its time in ~150 call overheads, which
-# these six kernels replace.  They are plain functions here and jitted on first use, so
-# importing this module never needs numba; the tests run both backends on the same input.
-
-
-def _k_predict(x, P, F, qpat, scaled):  # pragma: no cover - run compiled
-    """In place ``x <- F x`` (sizes >= 1), ``P <- F P F^T + Q``; returns the ``(N, 4)`` xyxy boxes."""
-    N, n = x.shape
-    row = np.empty(n)
-    tmp = np.empty((n, n))
-    pred = np.empty((N, 4))
-    for i in range(N):
-        for a in range(n):
-            acc = 0.0
-            for b in range(n):
-                acc += F[a, b] * x[i, b]
-            row[a] = acc
-        for a in range(n):
-            x[i, a] = row[a]
-        if x[i, 2] < 1.0:
-            x[i, 2] = 1.0
-        if x[i, 3] < 1.0:
-            x[i, 3] = 1.0
-        g2 = x[i, 2] * x[i, 3] if scaled else 1.0
-        for a in range(n):
-            for b in range(n):
-                acc = 0.0
-                for c in range(n):
-                    acc += F[a, c] * P[i, c, b]
-                tmp[a, b] = acc
-        for a in range(n):
-            for b in range(n):
-                acc = 0.0
-                for c in range(n):
-                    acc += tmp[a, c] * F[b, c]
-                P[i, a, b] = acc + qpat[a, b] * g2
-        hw = 0.5 * x[i, 2]
-        hh = 0.5 * x[i, 3]
-        pred[i, 0] = x[i, 0] - hw
-        pred[i, 1] = x[i, 1] - hh
-        pred[i, 2] = x[i, 0] + hw
-        pred[i, 3] = x[i, 1] + hh
-    return pred
-
-
-def _k_costs(pred, det, score, min_score, generalised):  # pragma: no cover - run compiled
-    """IoU of every track with every detection ``(N, M)``, and the first-pass cost.
-
-    The cost is ``1 - (G)IoU``, infinite (forbidden) for detections scoring below
-    ``min_score`` so that the assignment sees only the high-score ones.
-    """
-    N = pred.shape[0]
-    M = det.shape[0]
-    iou = np.empty((N, M))
-    cost = np.empty((N, M))
-    for i in range(N):
-        area_a = max(pred[i, 2] - pred[i, 0], 0.0) * max(pred[i, 3] - pred[i, 1], 0.0)
-        for j in range(M):
-            iw = min(pred[i, 2], det[j, 2]) - max(pred[i, 0], det[j, 0])
-            ih = min(pred[i, 3], det[j, 3]) - max(pred[i, 1], det[j, 1])
-            inter = max(iw, 0.0) * max(ih, 0.0)
-            area_b = max(det[j, 2] - det[j, 0], 0.0) * max(det[j, 3] - det[j, 1], 0.0)
-            union = area_a + area_b - inter
-            v = inter / max(union, 1e-12)
-            iou[i, j] = v
-            if score[j] < min_score:
-                cost[i, j] = np.inf
-            elif generalised:
-                hull = (max(pred[i, 2], det[j, 2]) - min(pred[i, 0], det[j, 0])) * (
-                    max(pred[i, 3], det[j, 3]) - min(pred[i, 1], det[j, 1])
-                )
-                cost[i, j] = 1.0 - (v - (hull - union) / max(hull, 1e-12))
-            else:
-                cost[i, j] = 1.0 - v
-    return iou, cost
-
-
-def _k_second_costs(iou, det_of, ints, score, low, high):  # pragma: no cover - run compiled
-    """Second-pass cost ``1 - IoU`` of the unmatched, recently matched, confirmed tracks
-    against the free low-score detections (``low <= score < high``); inf elsewhere.
-
-    Returns the cost and the number of admissible cells.
-    """
-    N, M = iou.shape
-    cost = np.full((N, M), np.inf)
-    taken = np.zeros(M, np.bool_)
-    for i in range(N):
-        if det_of[i] >= 0:
-            taken[det_of[i]] = True
-    count = 0
-    for i in range(N):
-        if det_of[i] >= 0 or ints[i, 3] != 0 or ints[i, 1] == 0:
-            continue
-        for j in range(M):
-            if not taken[j] and low <= score[j] < high:
-                cost[i, j] = 1.0 - iou[i, j]
-                count += 1
-    return cost, count
-
-
-def _k_correct(
-    x, P, r_unit, scaled, ints, flts, det_of, det, score, iou, table, min_hits, lock_window,
-    max_misses, frame_w, frame_h, new_score, shrink,
-):  # pragma: no cover - run compiled
-    """Kalman update of the matched tracks, bookkeeping and the lifecycle table, in place.
-
-    Returns the previous states, the tracks that ended, the tracks to delete and the
-    detections that may start new tracks (unmatched, scoring at least ``new_score``).
-    """
-    N, n = x.shape
-    M = det.shape[0]
-    old = ints[:, 1].copy()
-    ended = np.zeros(N, np.bool_)
-    dead = np.zeros(N, np.bool_)
-    free = np.empty(M, np.bool_)
-    for j in range(M):
-        free[j] = score[j] >= new_score
-    K = np.empty((n, 4))
-    Ph = np.empty((4, n))
-    y = np.empty(4)
-    for i in range(N):
-        j = det_of[i]
-        if j >= 0:
-            free[j] = False
-            g2 = x[i, 2] * x[i, 3] if scaled else 1.0
-            y[0] = 0.5 * (det[j, 0] + det[j, 2]) - x[i, 0]
-            y[1] = 0.5 * (det[j, 1] + det[j, 3]) - x[i, 1]
-            y[2] = (det[j, 2] - det[j, 0]) - x[i, 2]
-            y[3] = (det[j, 3] - det[j, 1]) - x[i, 3]
-            for c in range(4):
-                sc = P[i, c, c] + r_unit[c] * g2
-                for a in range(n):
-                    K[a, c] = P[i, a, c] / sc
-                for b in range(n):
-                    Ph[c, b] = P[i, c, b]
-            for a in range(n):
-                acc = 0.0
-                for c in range(4):
-                    acc += K[a, c] * y[c]
-                x[i, a] += acc
-                for b in range(n):
-                    acc = 0.0
-                    for c in range(4):
-                        acc += K[a, c] * Ph[c, b]
-                    P[i, a, b] -= acc
-            flts[i, 0] = score[j]
-            flts[i, 1] += 0.3 * (iou[i, j] - flts[i, 1])
-            for c in range(4):
-                flts[i, 2 + c] = det[j, c]
-            if (det[j, 2] - det[j, 0]) * (det[j, 3] - det[j, 1]) >= shrink * (flts[i, 6] * flts[i, 7]):
-                flts[i, 6] = x[i, 2]
-                flts[i, 7] = x[i, 3]
-            ints[i, 2] += 1
-            ints[i, 3] = 0
-        else:
-            flts[i, 0] *= 0.9
-            ints[i, 3] += 1
-        ints[i, 4] += 1
-        matched = 1 if j >= 0 else 0
-        confirmed = 1 if ints[i, 2] >= min_hits else 0
-        st = table[old[i] * 4 + matched * 2 + confirmed]
-        ints[i, 1] = st
-        if st == 2:
-            if ints[i, 3] > max_misses:
-                ended[i] = True
-            elif frame_w > 0 and (
-                x[i, 0] < 0 or x[i, 1] < 0 or x[i, 0] > frame_w or x[i, 1] > frame_h
-            ):
-                ended[i] = True
-        dead[i] = ended[i] or (
-            st == 0 and ints[i, 2] + (lock_window - 1) - ints[i, 4] < min_hits
-        )
-    return old, ended, dead, free
-
-
-def _k_recovery_costs(
-    x, ints, flts, det_of, det, score, min_score, gate, growth, ratio, min_cos, velocity
-):  # pragma: no cover - run compiled
-    """Recovery-pass cost of the unmatched RECOVERY tracks against the free detections scoring
-    at least ``min_score`` (see ``MultiTracker._recovery_costs``); inf elsewhere.
-
-    Returns the ``(N, M)`` cost and the number of admissible cells.
-    """
-    N = x.shape[0]
-    M = det.shape[0]
-    cost = np.full((N, M), np.inf)
-    taken = np.zeros(M, np.bool_)
-    for i in range(N):
-        if det_of[i] >= 0:
-            taken[det_of[i]] = True
-    count = 0
-    for i in range(N):
-        if det_of[i] >= 0 or ints[i, 1] != 2:
-            continue
-        rw = flts[i, 6]
-        rh = flts[i, 7]
-        ra = rw * rh
-        s = np.sqrt(ra)
-        m = ints[i, 3] + 1.0
-        g = gate + growth * m
-        lx = 0.5 * (flts[i, 2] + flts[i, 4])
-        ly = 0.5 * (flts[i, 3] + flts[i, 5])
-        vx = x[i, 4] if velocity else 0.0
-        vy = x[i, 5] if velocity else 0.0
-        speed = np.sqrt(vx * vx + vy * vy)
-        check = velocity and speed * m >= _DIR_TRAVEL * s
-        for j in range(M):
-            if taken[j] or score[j] < min_score:
-                continue
-            dw = det[j, 2] - det[j, 0]
-            dh = det[j, 3] - det[j, 1]
-            if dw > ratio * rw or dh > ratio * rh or dw * dh * (ratio * ratio) < ra:
-                continue
-            cx = 0.5 * (det[j, 0] + det[j, 2])
-            cy = 0.5 * (det[j, 1] + det[j, 3])
-            d = np.sqrt((cx - x[i, 0]) ** 2 + (cy - x[i, 1]) ** 2) / s
-            if d > g:
-                continue
-            if check:
-                ex = cx - lx
-                ey = cy - ly
-                if ex * vx + ey * vy < min_cos * np.sqrt(ex * ex + ey * ey) * speed:
-                    continue
-            cost[i, j] = d
-            count += 1
-    return cost, count
-
-
-def _k_report(
-    x, ints, flts, det_of, coast, coast_iou, tentative, frame_w, frame_h, raw
-):  # pragma: no cover - run compiled
-    """Rows to report and their float32 boxes and velocities (see ``MultiTracker._report``)."""
-    N, n = x.shape
-    show = np.zeros(N, np.bool_)
-    count = 0
-    for i in range(N):
-        st = ints[i, 1]
-        ok = st == 1 or (tentative and st == 0)
-        if not ok and st == 2 and coast > 0 and ints[i, 3] <= coast and flts[i, 1] >= coast_iou:
-            ok = True
-            if frame_w > 0:
-                hw = 0.5 * x[i, 2]
-                hh = 0.5 * x[i, 3]
-                ok = (
-                    x[i, 0] - hw >= 0 and x[i, 1] - hh >= 0
-                    and x[i, 0] + hw <= frame_w and x[i, 1] + hh <= frame_h
-                )
-        show[i] = ok
-        if ok:
-            count += 1
-    rows = np.empty(count, np.int64)
-    boxes = np.empty((count, 4), np.float32)
-    vel = np.zeros((count, 2), np.float32)
-    k = 0
-    for i in range(N):
-        if not show[i]:
-            continue
-        rows[k] = i
-        if raw and det_of[i] >= 0:
-            for c in range(4):
-                boxes[k, c] = flts[i, 2 + c]
-        else:
-            hw = 0.5 * max(x[i, 2], 0.0)
-            hh = 0.5 * max(x[i, 3], 0.0)
-            boxes[k, 0] = x[i, 0] - hw
-            boxes[k, 1] = x[i, 1] - hh
-            boxes[k, 2] = x[i, 0] + hw
-            boxes[k, 3] = x[i, 1] + hh
-        if n > 4:
-            vel[k, 0] = x[i, 4]
-            vel[k, 1] = x[i, 5]
-        k += 1
-    return rows, boxes, vel
-
-
-_KERNELS: tuple | None = None
-
-
-def _numba_kernels() -> tuple | None:
-    """The jitted kernels, compiled (or loaded from numba's cache) on first call; None without numba."""
-    global _KERNELS
-    if _KERNELS is None:
-        try:
-            import numba
-        except ImportError:
-            _KERNELS = ()
-        else:
-            jit = numba.njit(cache=True, nogil=True)
-            _KERNELS = tuple(
-                jit(f)
-                for f in (
-                    _k_predict, _k_costs, _k_second_costs, _k_correct, _k_report,
-                    _k_recovery_costs,
-                )
-            )
-    return _KERNELS or None
 
 
 def _nz(mask: np.ndarray) -> np.ndarray:
@@ -406,9 +108,9 @@ def _nz(mask: np.ndarray) -> np.ndarray:
 
 
 _EVENT = {
-    (_LOCKING, _TRACKING): "track_started",
-    (_TRACKING, _RECOVERY): "track_lost",
-    (_RECOVERY, _TRACKING): "track_recovered",
+    (LOCKING, TRACKING): "track_started",
+    (TRACKING, RECOVERY): "track_lost",
+    (RECOVERY, TRACKING): "track_recovered",
 }
 
 
@@ -655,7 +357,7 @@ class MultiTracker:
             )
         self._kernels = None
         if backend != "numpy" and compiled:
-            self._kernels = _numba_kernels()
+            self._kernels = numba_kernels()
             if self._kernels is None and backend == "numba":
                 raise ConfigError("MultiTracker backend='numba' needs numba: pip install numba")
         self.backend = "numba" if self._kernels is not None else "numpy"
@@ -712,8 +414,8 @@ class MultiTracker:
     def reset(self) -> None:
         """Forget every track; ids start again from 1."""
         self.kf = BatchKalman(**self._kf_args)
-        self._int = np.zeros((0, 5), np.int64)  # id, state, hits, misses, age
-        self._flt = np.zeros((0, _NF), np.float64)  # score, fit, last box, remembered w h
+        self._int = np.zeros((0, N_INT), np.int64)  # id, state, hits, misses, age
+        self._flt = np.zeros((0, N_FLOAT), np.float64)  # score, fit, last box, remembered w h
         self._next_id = 1
         self.frame = -1
         self.last_events: list[Event] = []
@@ -734,7 +436,7 @@ class MultiTracker:
         if cost == "iou":
             buf = None
             if self.recovery_buffer > 0:
-                buf = self.recovery_buffer * np.minimum(self._int[:, _MISS], _BUFFER_CAP)
+                buf = self.recovery_buffer * np.minimum(self._int[:, MISSES], BUFFER_CAP)
                 iou = iou_matrix(pred, boxes)
                 c = 1.0 - iou_matrix(pred, boxes, buf)
             else:
@@ -835,7 +537,7 @@ class MultiTracker:
                     lo = _nz((score >= self.score_threshold) & ~high)
                     if len(lo):
                         rows = _nz(
-                            (det_of < 0) & (ints[:, _MISS] == 0) & (ints[:, _ST] != _LOCKING)
+                            (det_of < 0) & (ints[:, MISSES] == 0) & (ints[:, STATE] != LOCKING)
                         )
                         if len(rows):
                             iou = iou_matrix(pred[rows], xyxy[lo])
@@ -859,7 +561,7 @@ class MultiTracker:
 
     def _step_compiled(self, detections: Detections, timestamp, events):
         """Steps 1-4 in the numba kernels (the same arithmetic as :meth:`_step_numpy`)."""
-        k_predict, k_costs, k_second, k_correct, _, k_recovery = self._kernels
+        kern = self._kernels
         kf = self.kf
         ints = self._int
         xyxy = detections.xyxy.astype(np.float64)
@@ -870,19 +572,19 @@ class MultiTracker:
         if not n:
             return det_of, (score >= self.new_track_score) if nd else None, xyxy, score
         back = None
-        pred = k_predict(kf.x, kf.P, kf.F, kf._q_pattern, kf.size_scaled)
+        pred = kern.predict(kf.x, kf.P, kf.F, kf._q_pattern, kf.size_scaled)
         if nd:
             first = self.high_score if self._two_pass else self.score_threshold
-            iou, c = k_costs(pred, xyxy, score, first, self.cost == "giou")
+            iou, c = kern.first_costs(pred, xyxy, score, first, self.cost == "giou")
             r, k = assign_pairs(c, self.max_cost)
             det_of[r] = k
             if self._two_pass:
-                c, admissible = k_second(iou, det_of, ints, score, self.score_threshold, self.high_score)
+                c, admissible = kern.second_costs(iou, det_of, ints, score, self.score_threshold, self.high_score)
                 if admissible:
                     r, k = assign_pairs(c, 1.0 - self.second_pass_iou)
                     det_of[r] = k
             if self.recovery_gate:
-                c, admissible = k_recovery(
+                c, admissible = kern.recovery_costs(
                     kf.x, ints, self._flt, det_of, xyxy, score, first, self.recovery_gate,
                     self.recovery_growth, self.recovery_size, self.recovery_min_cos,
                     self._velocity,
@@ -894,14 +596,13 @@ class MultiTracker:
         else:
             iou = np.zeros((n, 0))
         fw, fh = self.frame_size if self.frame_size is not None else (0, 0)
-        old, ended, dead, free = k_correct(
+        old, ended, dead, free = kern.correct(
             kf.x, kf.P, kf._r_var_unit, kf.size_scaled, ints, self._flt, det_of, xyxy, score, iou,
-            _NEXT_STATE, self.min_hits, self.lock_window, self.max_misses, fw, fh,
-            self.new_track_score, _SHRINK,
+            self.min_hits, self.lock_window, self.max_misses, fw, fh, self.new_track_score,
         )
         if back is not None:
             kf.reinitiate(back, xyxy_to_z(xyxy[det_of[back]], self.size))
-        det_of = self._finish(pred, det_of, old, ints[:, _ST], ended, dead, timestamp, events)
+        det_of = self._finish(pred, det_of, old, ints[:, STATE], ended, dead, timestamp, events)
         return det_of, free if nd else None, xyxy, score
 
     def _recovery_limit(self) -> float:
@@ -909,10 +610,10 @@ class MultiTracker:
         return self.recovery_gate + self.recovery_growth * (self.max_misses + 1) + 1.0
 
     def _recover_numpy(self, det_of, xyxy, score) -> np.ndarray | None:
-        """Recovery pass (numpy path of ``_k_recovery_costs``): match the unmatched RECOVERY
+        """Recovery pass (numpy path of :func:`livetrack.track.kernels.recovery_costs`): match the unmatched RECOVERY
         tracks to the free detections; sets ``det_of`` and returns the re-acquired rows."""
         ints = self._int
-        rows = _nz((det_of < 0) & (ints[:, _ST] == _RECOVERY))
+        rows = _nz((det_of < 0) & (ints[:, STATE] == RECOVERY))
         if not len(rows):
             return None
         free = score >= (self.high_score if self._two_pass else self.score_threshold)
@@ -922,10 +623,10 @@ class MultiTracker:
             return None
         x = self.kf.x[rows]
         f = self._flt[rows]
-        rw, rh = f[:, _REF], f[:, _REF + 1]
+        rw, rh = f[:, REF], f[:, REF + 1]
         ra = rw * rh
         s = np.sqrt(ra)
-        m = ints[rows, _MISS] + 1.0
+        m = ints[rows, MISSES] + 1.0
         b = xyxy[cols]
         dw, dh = b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]
         r = self.recovery_size
@@ -940,9 +641,10 @@ class MultiTracker:
         if self._velocity:
             vx, vy = x[:, 4:5], x[:, 5:6]
             speed = np.sqrt(vx * vx + vy * vy)
-            check = speed[:, 0] * m >= _DIR_TRAVEL * s
-            ex = cx[None] - 0.5 * (f[:, 2:3] + f[:, 4:5])
-            ey = cy[None] - 0.5 * (f[:, 3:4] + f[:, 5:6])
+            check = speed[:, 0] * m >= DIR_TRAVEL * s
+            last = f[:, BOX:BOX + 4]
+            ex = cx[None] - 0.5 * (last[:, 0:1] + last[:, 2:3])
+            ey = cy[None] - 0.5 * (last[:, 1:2] + last[:, 3:4])
             ahead = ex * vx + ey * vy >= self.recovery_min_cos * np.sqrt(ex * ex + ey * ey) * speed
             ok &= ahead | ~check[:, None]
         if not ok.any():
@@ -961,7 +663,7 @@ class MultiTracker:
             frame = self.frame
             ts = float(frame) if timestamp is None else float(timestamp)
             rows = zip(
-                ints[changed, _ID].tolist(),
+                ints[changed, ID].tolist(),
                 old[changed].tolist(),
                 st[changed].tolist(),
                 ended[changed].tolist(),
@@ -994,67 +696,67 @@ class MultiTracker:
             mb = xyxy[dm]
             kf.update(mi, xyxy_to_z(mb, self.size))
             f = flts[mi]
-            f[:, _SCORE] = score[dm]
-            f[:, _FIT] += _FIT_MEMORY * (fit[mi] - f[:, _FIT])
-            f[:, 2:6] = mb
+            f[:, SCORE] = score[dm]
+            f[:, FIT] += FIT_MEMORY * (fit[mi] - f[:, FIT])
+            f[:, BOX:BOX + 4] = mb
             wh = mb[:, 2:] - mb[:, :2]
-            steady = wh[:, 0] * wh[:, 1] >= _SHRINK * (f[:, _REF] * f[:, _REF + 1])
-            f[steady, _REF:] = kf.x[mi[steady], 2:4]
+            steady = wh[:, 0] * wh[:, 1] >= SHRINK * (f[:, REF] * f[:, REF + 1])
+            f[steady, REF:] = kf.x[mi[steady], 2:4]
             flts[mi] = f
         unmatched = ~matched
-        flts[unmatched, _SCORE] *= _COAST_DECAY
-        ints[:, _HITS] += matched
-        miss = ints[:, _MISS]
+        flts[unmatched, SCORE] *= COAST_DECAY
+        ints[:, HITS] += matched
+        miss = ints[:, MISSES]
         miss += 1
         miss *= unmatched
-        ints[:, _AGE] += 1
+        ints[:, AGE] += 1
 
         # 4. Lifecycle transitions: one table lookup on (state, matched, hits >= min_hits).
-        old = ints[:, _ST].copy()
-        hits = ints[:, _HITS]
-        st = _NEXT_STATE[old * 4 + matched * 2 + (hits >= self.min_hits)]
-        ended = (st == _RECOVERY) & (miss > self.max_misses)
-        if self.frame_size is not None and st.max() == _RECOVERY:
+        old = ints[:, STATE].copy()
+        hits = ints[:, HITS]
+        st = NEXT_STATE[old * 4 + matched * 2 + (hits >= self.min_hits)]
+        ended = (st == RECOVERY) & (miss > self.max_misses)
+        if self.frame_size is not None and st.max() == RECOVERY:
             w, h = self.frame_size
             c = kf.x[:, :2]
-            ended |= (st == _RECOVERY) & ((c < 0).any(1) | (c[:, 0] > w) | (c[:, 1] > h))
+            ended |= (st == RECOVERY) & ((c < 0).any(1) | (c[:, 0] > w) | (c[:, 1] > h))
         dead = ended | (
-            (st == _LOCKING) & (hits + (self.lock_window - 1) - ints[:, _AGE] < self.min_hits)
+            (st == LOCKING) & (hits + (self.lock_window - 1) - ints[:, AGE] < self.min_hits)
         )
-        ints[:, _ST] = st
+        ints[:, STATE] = st
         return old, st, ended, dead
 
     def _start(self, new, boxes, scores, frame, timestamp, events) -> None:
         k = len(new)
         self.kf.initiate(xyxy_to_z(boxes, self.size))
         at_once = self.min_hits <= 1 or (self.confirm_at_start and frame < self.min_hits)
-        ints = np.zeros((k, 5), np.int64)
-        ints[:, _ID] = np.arange(self._next_id, self._next_id + k)
-        ints[:, _ST] = _TRACKING if at_once else _LOCKING
-        ints[:, _HITS] = 1
-        flts = np.zeros((k, _NF))
-        flts[:, _SCORE] = scores
-        flts[:, 2:6] = boxes
-        flts[:, _REF:] = boxes[:, 2:] - boxes[:, :2]
+        ints = np.zeros((k, N_INT), np.int64)
+        ints[:, ID] = np.arange(self._next_id, self._next_id + k)
+        ints[:, STATE] = TRACKING if at_once else LOCKING
+        ints[:, HITS] = 1
+        flts = np.zeros((k, N_FLOAT))
+        flts[:, SCORE] = scores
+        flts[:, BOX:BOX + 4] = boxes
+        flts[:, REF:] = boxes[:, 2:] - boxes[:, :2]
         self._next_id += k
         self._int = np.concatenate([self._int, ints])
         self._flt = np.concatenate([self._flt, flts])
         if at_once:
             ts = float(frame) if timestamp is None else float(timestamp)
-            for tid, box in zip(ints[:, _ID].tolist(), boxes.round(2).tolist(), strict=True):
+            for tid, box in zip(ints[:, ID].tolist(), boxes.round(2).tolist(), strict=True):
                 events.append(Event("track_started", frame, ts, tid, {"box": box}))
 
     # ---------------------------------------------------------------- output
     def _report_rows(self, det_of: np.ndarray):
         """numpy path of :meth:`_report`: rows to report, float32 boxes and velocities."""
         ints = self._int
-        st = ints[:, _ST]
-        show = st == _TRACKING
+        st = ints[:, STATE]
+        show = st == TRACKING
         if self.report_coasting:
             coast = (
-                (st == _RECOVERY)
-                & (ints[:, _MISS] <= self.report_coasting)
-                & (self._flt[:, _FIT] >= self.coast_iou)
+                (st == RECOVERY)
+                & (ints[:, MISSES] <= self.report_coasting)
+                & (self._flt[:, FIT] >= self.coast_iou)
             )
             if self.frame_size is not None and coast.any():
                 b = z_to_xyxy(self.kf.x[:, :4], self.size)
@@ -1062,7 +764,7 @@ class MultiTracker:
                 coast &= (b[:, 0] >= 0) & (b[:, 1] >= 0) & (b[:, 2] <= w) & (b[:, 3] <= h)
             show |= coast
         if self.report_tentative:
-            show |= st == _LOCKING
+            show |= st == LOCKING
         rows = _nz(show)
         if not len(rows):
             return None, None, None, None
@@ -1097,7 +799,7 @@ class MultiTracker:
                 ints[rows].tolist(),
                 boxes,
                 vel,
-                self._flt[rows, _SCORE].tolist(),
+                self._flt[rows, SCORE].tolist(),
                 d.tolist(),
                 strict=True,
             )

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import inspect
 import json
 import sys
 from collections.abc import Callable
@@ -73,17 +72,12 @@ def _default_tracker() -> str:
 
 
 def tracker_parameter_names(name: str) -> set[str]:
-    """Keyword parameters tracker ``name`` accepts (a preset forwarding ``**params`` to
-    :class:`~livetrack.track.multi.MultiTracker` accepts the tracker's too)."""
+    """Keyword parameters tracker ``name`` accepts: those
+    :meth:`livetrack.registry.Registry.describe` lists (a preset forwarding ``**params`` to
+    :class:`~livetrack.track.multi.MultiTracker` lists its own and the other fields of
+    :class:`~livetrack.track.config.MultiTrackerConfig`)."""
     trackers, _ = _trackers()
-    factory = trackers.factory(name)
-    names = {p.name for p in trackers.describe(name)}
-    params = inspect.signature(factory).parameters.values()
-    if any(p.kind is p.VAR_KEYWORD for p in params):
-        from livetrack.track.multi import MultiTracker
-
-        names |= {p for p in inspect.signature(MultiTracker).parameters if p != "self"}
-    return names
+    return {p.name for p in trackers.describe(name)}
 
 
 # --------------------------------------------------------------------------- parameters

@@ -33,11 +33,11 @@ tracks still unmatched that were tracked in the previous frame (ByteTrack,
 Zhang et al., ECCV 2022); correct the matched tracks; start LOCKING tracks on
 the unmatched confident detections; advance the lifecycle.  Everything is
 array arithmetic over all tracks (``backend="numpy"``) or the same arithmetic
-in six compiled kernels (``backend="numba"``, :mod:`livetrack.track.kernels`, several
-times faster because a video frame has few tracks and numpy's per-call overhead
-dominates); the only
-Python loops build the returned :class:`~livetrack.types.Track` objects and
-the events.
+in six compiled kernels (``backend="numba"``, :mod:`livetrack.track.kernels`,
+several times faster because a video frame has few tracks and numpy's per-call
+overhead dominates); the only Python loops build the returned
+:class:`~livetrack.types.Track` objects and the events.  The parameters are a
+validated :class:`~livetrack.track.config.MultiTrackerConfig`.
 
 References
 ----------
@@ -52,6 +52,9 @@ H. Rezatofighi et al., "Generalized Intersection over Union", CVPR 2019.
 
 from __future__ import annotations
 
+from dataclasses import fields, replace
+from typing import Any
+
 import numpy as np
 
 from livetrack.errors import ConfigError
@@ -63,7 +66,8 @@ from livetrack.track.assignment import (
     iou_matrix,
     mahalanobis_cost,
 )
-from livetrack.track.kalman import MOTION_MODELS, SIZE_MODES, BatchKalman, xyxy_to_z, z_to_xyxy
+from livetrack.track.config import MultiTrackerConfig
+from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z, z_to_xyxy
 from livetrack.track.kernels import (
     AGE,
     BOX,
@@ -89,9 +93,10 @@ from livetrack.track.kernels import (
 )
 from livetrack.types import Detections, Event, Track, TrackState
 
-__all__ = ["MultiTracker", "COSTS"]
+__all__ = ["COSTS", "MultiTracker"]
 
-#: association costs and the default gate (largest admissible cost) of each
+#: association costs and the default gate (largest admissible cost) of each, in the order of
+#: :data:`livetrack.track.config.COST_NAMES`
 COSTS: dict[str, float] = {
     "iou": 0.7,  # 1 - IoU: IoU >= 0.3, as SORT
     "giou": 1.0,  # 1 - GIoU: GIoU >= 0
@@ -105,6 +110,24 @@ _STATES = (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY)
 def _nz(mask: np.ndarray) -> np.ndarray:
     """Indices of the true entries of a 1-D mask (``np.flatnonzero`` without its overhead)."""
     return mask.nonzero()[0]
+
+
+def _make_config(config: MultiTrackerConfig | None, params: dict[str, Any]) -> MultiTrackerConfig:
+    """``config`` (default ``MultiTrackerConfig()``) with the fields in ``params`` replaced."""
+    if config is not None and not isinstance(config, MultiTrackerConfig):
+        raise ConfigError(
+            f"MultiTracker config={type(config).__name__} is not a MultiTrackerConfig; "
+            "pass MultiTrackerConfig(...) or keyword parameters"
+        )
+    names = [f.name for f in fields(MultiTrackerConfig)]
+    unknown = sorted(set(params) - set(names))
+    if unknown:
+        raise ConfigError(
+            f"MultiTracker has no parameter {', '.join(unknown)}; valid: {', '.join(names)}"
+        )
+    if config is None:
+        return MultiTrackerConfig(**params)
+    return replace(config, **params) if params else config
 
 
 _EVENT = {
@@ -130,106 +153,32 @@ class MultiTracker:
 
     Parameters
     ----------
-    motion_model : str
-        Kalman motion model: ``"cv"`` (constant velocity), ``"ca"`` (constant acceleration),
-        ``"rw"``, ``"rw_velocity"``, ``"rw_acceleration"``, ``"rw_va"`` (random-walk variants;
-        see :mod:`livetrack.track.kalman`).
-    dt : float
-        Time between updates in frames (2 when the detector runs every other frame).
-    size : str
-        Box state: ``"wh"`` (centre, width, height) or ``"area_aspect"`` (SORT's area and aspect).
-    process_noise : float or (float, float)
-        Standard deviation of the model's white noise (acceleration for ``"cv"``) of the centre
-        and of the size, in box sizes ``sqrt(w h)`` per frame squared when ``size_scaled`` else
-        in pixels.  Only its ratio to ``measurement_noise`` shapes the estimate: smaller means
-        smoother boxes and steadier velocities, larger follows manoeuvres sooner.
-    measurement_noise : float or (float, float)
-        Standard deviation of the detector's error on the centre and on the size, in box sizes
-        (or pixels); the defaults are the errors measured on the MOT15 detections.
-    init_rate_std : float
-        Standard deviation of a new track's unknown velocity, in box sizes per frame (or pixels).
-    size_scaled : bool
-        Scale all Kalman noises with the box size (a near object jitters more pixels).
-    cost : str
-        Association cost: ``"iou"`` (``1 - IoU``), ``"giou"`` (``1 - GIoU``), ``"centre"``
-        (centre distance in box sizes) or ``"mahalanobis"`` (squared Mahalanobis distance).
-    max_cost : float or None
-        Gate: the largest cost a match may have (1.2 = GIoU >= -0.2: boxes may be a little
-        apart); ``None`` uses the cost's own default (IoU >= 0.3, GIoU >= 0, 1 box size, the
-        99 % chi-square quantile).
-    gating : float or None
-        If set, additionally forbid pairs whose squared Mahalanobis distance exceeds the
-        chi-square quantile of this probability (e.g. 0.999); ``None`` disables it.
-    score_threshold : float
-        Detections scoring below it are ignored.
-    high_score : float
-        Detections scoring at least this go to the first association pass; those between
-        ``score_threshold`` and ``high_score`` are only offered, in a second pass, to tracks
-        still unmatched that were matched in the previous frame (ByteTrack).
-    new_track_score : float
-        Minimum score of an unmatched detection to start a LOCKING track (at least
-        ``high_score``).
-    second_pass_iou : float
-        Minimum IoU of a second-pass (low-score) match.
-    min_hits : int
-        Matches needed to confirm a LOCKING track (1 = confirm at once).
-    lock_window : int or None
-        Frames (from birth) within which those hits must come; ``None`` means ``min_hits``,
-        i.e. consecutive hits.
-    max_misses : int
-        Recovery time limit: frames a confirmed track may coast unmatched before it ends.
-    recovery_buffer : float
-        IoU gate widening of a coasting track (``cost="iou"`` only): both boxes grow by this
-        fraction of their size per missed frame (buffered IoU, for at most 4 frames).  The
-        Mahalanobis gate widens by itself as the predicted covariance grows, and GIoU keeps
-        scoring boxes that no longer overlap.  0 disables it.
-    recovery_gate : float
-        Recovery pass (0 disables it): after the other passes, a coasting (RECOVERY) track may
-        take a leftover detection whose centre lies within ``recovery_gate + recovery_growth *
-        misses`` of its predicted centre, measured in units of the track's *remembered* size
-        ``sqrt(w h)`` -- the filtered size at its last match that did not shrink abruptly
-        (box area at least 0.9 of the remembered one), i.e. its size before an occlusion
-        began.  An object sliding behind a static occluder shrinks to a sliver while still
-        matched, so its coasting box collapses and no overlap cost can re-acquire it on the
-        far side.  The match must also be size-consistent (``recovery_size``) and, once the
-        coasted travel exceeds half a box, lie ahead of the track's last matched position
-        along its velocity (``recovery_min_cos``).  A recovered track restarts its Kalman
-        state at the detection, keeping its centre velocity.
-    recovery_growth : float
-        Widening of the recovery gate per missed frame, in remembered box sizes (the
-        uncertainty of a coasted position grows with the time coasted).
-    recovery_size : float
-        Size consistency of a recovery match: the detection's width and height are at most this
-        times the remembered ones and its area at least the remembered area over its square
-        (a partly visible object re-emerging from the occluder is smaller, never much larger).
-    recovery_min_cos : float
-        Direction consistency: the least cosine between the track's velocity and the step from
-        its last matched centre to the detection (0.5: within 60 degrees; -1 disables it).
-    report_coasting : int
-        Report a RECOVERY track's predicted box for at most this many missed frames (0 = only
-        matched tracks are reported).
-    coast_iou : float
-        ...and only while the track has been predictable: its running mean IoU between
-        predicted and matched boxes (weight 0.3 for the newest frame, so a track needs a few
-        good matches) is at least this.
-    report_tentative : bool
-        Also report LOCKING tracks.
-    output_box : str
-        ``"filtered"`` (Kalman estimate, smoother) or ``"detection"`` (the matched box as the
-        detector gave it) for matched tracks.
-    confirm_at_start : bool
-        Confirm tracks born in the first ``min_hits`` frames at once, as SORT does: at the start
-        of a stream no history exists to lock on, and waiting loses their first frames.
-    frame_size : (int, int) or None
-        ``(width, height)`` of the frames (taken from ``image`` when :meth:`update` gets one):
-        coasting boxes are reported only while inside the frame, and a coasting track whose
-        centre leaves the frame ends.
+    config : MultiTrackerConfig or None
+        The parameters (``MultiTrackerConfig()`` when None); each is documented there and
+        listed by ``livetrack methods``.
+    **params
+        Fields of :class:`MultiTrackerConfig` that override those of ``config``
+        (``MultiTracker(frame_size=(640, 480), max_misses=3)``).
+
+    Attributes
+    ----------
+    config : MultiTrackerConfig
+        The validated parameters the tracker was built with.  The parameters the tracker
+        reads are also attributes (``tracker.max_misses``, ``tracker.cost``, ...), with
+        ``lock_window`` and ``max_cost`` resolved from their ``None`` defaults.
     backend : str
-        ``"numpy"`` (vectorised over tracks), ``"numba"`` (the same arithmetic in six
-        compiled kernels, several times faster on the few tracks of a video frame; needs
-        ``pip install numba``, and the first update compiles or loads them from numba's cache)
-        or ``"auto"`` (numba when it is installed and supports the configuration: ``size="wh"``,
-        ``cost`` IoU or GIoU, no ``gating``, no ``recovery_buffer``).  Both give the same tracks.
+        The backend in use: ``"numba"`` or ``"numpy"`` (``"auto"`` resolved).
+    frame_size : (int, int) or None
+        ``(width, height)``: ``config.frame_size``, then the size of the last image given to
+        :meth:`update`.
+    last_events : list[Event]
+        The events of the last :meth:`update`.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid value (see :class:`MultiTrackerConfig`), a name that is not a
+        parameter, or ``backend="numba"`` without numba installed.
 
     Notes
     -----
@@ -252,163 +201,54 @@ class MultiTracker:
     []
     """
 
-    def __init__(
-        self,
-        motion_model: str = "cv",
-        dt: float = 1.0,
-        size: str = "wh",
-        process_noise: float | tuple[float, float] = (0.01, 0.01),
-        measurement_noise: float | tuple[float, float] = (0.08, 0.16),
-        init_rate_std: float = 0.1,
-        size_scaled: bool = True,
-        cost: str = "giou",
-        max_cost: float | None = 1.2,
-        gating: float | None = None,
-        score_threshold: float = 0.5,
-        high_score: float = 0.7,
-        new_track_score: float = 0.9,
-        second_pass_iou: float = 0.5,
-        min_hits: int = 2,
-        lock_window: int | None = None,
-        max_misses: int = 30,
-        recovery_buffer: float = 0.0,
-        recovery_gate: float = 0.5,
-        recovery_growth: float = 0.1,
-        recovery_size: float = 2.0,
-        recovery_min_cos: float = 0.5,
-        report_coasting: int = 5,
-        coast_iou: float = 0.6,
-        report_tentative: bool = False,
-        output_box: str = "filtered",
-        confirm_at_start: bool = True,
-        frame_size: tuple[int, int] | None = None,
-        backend: str = "auto",
-    ) -> None:
-        if motion_model not in MOTION_MODELS:
-            raise ConfigError(
-                f"unknown motion_model {motion_model!r}; choose one of: {', '.join(MOTION_MODELS)}"
-            )
-        if size not in SIZE_MODES:
-            raise ConfigError(f"unknown size {size!r}; choose one of: {', '.join(SIZE_MODES)}")
-        if cost not in COSTS:
-            raise ConfigError(f"unknown cost {cost!r}; choose one of: {', '.join(COSTS)}")
-        if output_box not in ("filtered", "detection"):
-            raise ConfigError(f"output_box {output_box!r} must be 'filtered' or 'detection'")
-        if lock_window is None:
-            lock_window = min_hits
-        for name, value, low in (
-            ("min_hits", min_hits, 1),
-            ("lock_window", lock_window, 1),
-            ("max_misses", max_misses, 0),
-            ("report_coasting", report_coasting, 0),
-        ):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-                raise ConfigError(f"MultiTracker {name}={value!r} must be an integer >= {low}")
-        if lock_window < min_hits:
-            raise ConfigError(f"MultiTracker lock_window={lock_window} must be >= min_hits={min_hits}")
-        for name, value in (
-            ("score_threshold", score_threshold),
-            ("high_score", high_score),
-            ("new_track_score", new_track_score),
-            ("second_pass_iou", second_pass_iou),
-            ("coast_iou", coast_iou),
-        ):
-            if not isinstance(value, int | float) or not 0.0 <= float(value) <= 1.0:
-                raise ConfigError(f"MultiTracker {name}={value!r} must be a number in [0, 1]")
-        if not score_threshold <= high_score <= new_track_score:
-            raise ConfigError(
-                "MultiTracker needs score_threshold <= high_score <= new_track_score; got "
-                f"{score_threshold}, {high_score}, {new_track_score}"
-            )
-        if max_cost is not None and not (
-            isinstance(max_cost, int | float) and np.isfinite(max_cost) and max_cost > 0
-        ):
-            raise ConfigError(f"MultiTracker max_cost={max_cost!r} must be a positive number or None")
-        if gating is not None and not (isinstance(gating, float) and 0.0 < gating < 1.0):
-            raise ConfigError(f"MultiTracker gating={gating!r} must be a probability in (0, 1) or None")
-        if not (isinstance(recovery_buffer, int | float) and 0 <= recovery_buffer < np.inf):
-            raise ConfigError(f"MultiTracker recovery_buffer={recovery_buffer!r} must be a number >= 0")
-        for name, value, low in (
-            ("recovery_gate", recovery_gate, 0.0),
-            ("recovery_growth", recovery_growth, 0.0),
-            ("recovery_size", recovery_size, 1.0),
-            ("recovery_min_cos", recovery_min_cos, -1.0),
-        ):
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, int | float)
-                or not low <= value < np.inf
-                or (name == "recovery_min_cos" and value > 1.0)
-            ):
-                raise ConfigError(
-                    f"MultiTracker {name}={value!r} must be a number >= {low}"
-                    + (" and <= 1" if name == "recovery_min_cos" else "")
-                )
-        self.frame_size = self._check_frame_size(frame_size)
-        if backend not in ("auto", "numpy", "numba"):
-            raise ConfigError(f"MultiTracker backend={backend!r} must be 'auto', 'numpy' or 'numba'")
-        compiled = (
-            size == "wh" and cost in ("iou", "giou") and gating is None and recovery_buffer == 0
-        )
-        if backend == "numba" and not compiled:
-            raise ConfigError(
-                "MultiTracker backend='numba' supports size='wh', cost 'iou' or 'giou', no gating "
-                "and no recovery_buffer; use backend='numpy' or 'auto' for this configuration"
-            )
+    #: the dataclass of the parameters (the registry documents its fields)
+    config_class = MultiTrackerConfig
+
+    def __init__(self, config: MultiTrackerConfig | None = None, **params: Any) -> None:
+        self.config = c = _make_config(config, params)
         self._kernels = None
-        if backend != "numpy" and compiled:
+        if c.backend != "numpy" and c.numba_supported:
             self._kernels = numba_kernels()
-            if self._kernels is None and backend == "numba":
+            if self._kernels is None and c.backend == "numba":
                 raise ConfigError("MultiTracker backend='numba' needs numba: pip install numba")
         self.backend = "numba" if self._kernels is not None else "numpy"
+        self.frame_size = c.frame_size
 
-        self.motion_model = motion_model
-        self.size = size
-        self.cost = cost
-        self.max_cost = float(COSTS[cost] if max_cost is None else max_cost)
-        self.gating = gating
-        self._gate_d2 = chi2_gate(4, gating) if gating is not None else None
-        self.score_threshold = float(score_threshold)
-        self.high_score = float(high_score)
-        self.new_track_score = float(new_track_score)
-        self.second_pass_iou = float(second_pass_iou)
-        self.min_hits = int(min_hits)
-        self.lock_window = int(lock_window)
-        self.max_misses = int(max_misses)
-        self.recovery_buffer = float(recovery_buffer)
-        self.recovery_gate = float(recovery_gate)
-        self.recovery_growth = float(recovery_growth)
-        self.recovery_size = float(recovery_size)
-        self.recovery_min_cos = float(recovery_min_cos)
-        self.report_coasting = int(report_coasting)
-        self.coast_iou = float(coast_iou)
-        self.report_tentative = bool(report_tentative)
-        self.output_box = output_box
-        self.confirm_at_start = bool(confirm_at_start)
+        self.motion_model = c.motion_model
+        self.size = c.size
+        self.cost = c.cost
+        self.max_cost = float(COSTS[c.cost] if c.max_cost is None else c.max_cost)
+        self.gating = c.gating
+        self._gate_d2 = chi2_gate(4, c.gating) if c.gating is not None else None
+        self.score_threshold = float(c.score_threshold)
+        self.high_score = float(c.high_score)
+        self.new_track_score = float(c.new_track_score)
+        self.second_pass_iou = float(c.second_pass_iou)
+        self.min_hits = int(c.min_hits)
+        self.lock_window = int(c.min_hits if c.lock_window is None else c.lock_window)
+        self.max_misses = int(c.max_misses)
+        self.recovery_buffer = float(c.recovery_buffer)
+        self.recovery_gate = float(c.recovery_gate)
+        self.recovery_growth = float(c.recovery_growth)
+        self.recovery_size = float(c.recovery_size)
+        self.recovery_min_cos = float(c.recovery_min_cos)
+        self.report_coasting = int(c.report_coasting)
+        self.coast_iou = float(c.coast_iou)
+        self.report_tentative = bool(c.report_tentative)
+        self.output_box = c.output_box
+        self.confirm_at_start = bool(c.confirm_at_start)
         self._kf_args = dict(
-            model=motion_model,
-            dt=dt,
-            process_noise=process_noise,
-            measurement_noise=measurement_noise,
-            init_rate_std=init_rate_std,
-            size_scaled=size_scaled,
-            size=size,
+            model=c.motion_model,
+            dt=c.dt,
+            process_noise=c.process_noise,
+            measurement_noise=c.measurement_noise,
+            init_rate_std=c.init_rate_std,
+            size_scaled=c.size_scaled,
+            size=c.size,
         )
-        self._velocity = MOTION_MODELS[motion_model] >= 2
+        self._velocity = MOTION_MODELS[c.motion_model] >= 2
         self._two_pass = self.high_score > self.score_threshold
         self.reset()
-
-    @staticmethod
-    def _check_frame_size(frame_size: tuple[int, int] | None) -> tuple[int, int] | None:
-        if frame_size is None:
-            return None
-        try:
-            w, h = (int(v) for v in frame_size)
-        except (TypeError, ValueError):
-            raise ConfigError(f"MultiTracker frame_size={frame_size!r} must be (width, height)") from None
-        if w < 1 or h < 1:
-            raise ConfigError(f"MultiTracker frame_size={frame_size!r} must be positive")
-        return w, h
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:

@@ -5,14 +5,18 @@ methods`` lists every entry with its documented parameters.  ``"kalman"`` is
 :class:`~livetrack.track.multi.MultiTracker` with its tuned defaults; the
 presets change the motion model (``"kalman_ca"``, ``"kalman_rw"``) or
 reproduce SORT (``"sort"``, Bewley et al., ICIP 2016) for comparison.  Every
-preset accepts any other :class:`MultiTracker` parameter as a keyword.
+preset accepts any other :class:`MultiTracker` parameter as a keyword: it is marked
+with :func:`~livetrack.registry.configured_by` and
+:class:`~livetrack.track.config.MultiTrackerConfig`, so that the registry checks
+and documents its own parameters followed by the other fields of the config.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from livetrack.registry import Registry
+from livetrack.registry import Registry, configured_by
+from livetrack.track.config import MultiTrackerConfig
 
 if TYPE_CHECKING:
     from livetrack.track.multi import MultiTracker
@@ -29,6 +33,7 @@ TRACKERS.add("sort", f"{_T}.registry:sort", "SORT (Bewley et al. 2016): IoU >= 0
 DEFAULT_TRACKER = "kalman"
 
 
+@configured_by(MultiTrackerConfig, fixed=("motion_model",))
 def kalman_ca(
     process_noise: float | tuple[float, float] = (0.001, 0.001),
     init_rate_std: float = 0.1,
@@ -57,6 +62,7 @@ def kalman_ca(
     )
 
 
+@configured_by(MultiTrackerConfig, fixed=("motion_model",))
 def kalman_rw(
     process_noise: float | tuple[float, float] = (0.002, 0.002),
     **params: Any,
@@ -79,10 +85,22 @@ def kalman_rw(
     return MultiTracker(motion_model="rw_va", process_noise=process_noise, **params)
 
 
+@configured_by(MultiTrackerConfig)
 def sort(
     min_hits: int = 3,
     max_misses: int = 1,
     max_cost: float = 0.7,
+    size: str = "area_aspect",
+    size_scaled: bool = False,
+    process_noise: float | tuple[float, float] = 0.1,
+    measurement_noise: float | tuple[float, float] = (1.0, 10**0.5),
+    init_rate_std: float = 100.0,
+    cost: str = "iou",
+    high_score: float = 0.0,
+    new_track_score: float = 0.0,
+    score_threshold: float = 0.0,
+    report_coasting: int = 0,
+    confirm_at_start: bool = True,
     **params: Any,
 ) -> MultiTracker:
     """SORT-like reference configuration (Bewley et al., ICIP 2016).
@@ -104,23 +122,48 @@ def sort(
         Frames a track survives without a match (SORT's ``max_age``).
     max_cost : float
         Largest ``1 - IoU`` of a match (SORT's ``iou_threshold`` 0.3).
+    size : str
+        Box state: SORT's area and aspect (``"area_aspect"``).
+    size_scaled : bool
+        Constant pixel noise, as SORT (``False``).
+    process_noise : float or (float, float)
+        Standard deviation of the white acceleration, in pixels.
+    measurement_noise : float or (float, float)
+        SORT's ``R``: 1 px on the centre, sqrt(10) on area and aspect.
+    init_rate_std : float
+        Standard deviation of a new track's unknown velocity, in pixels per frame (SORT's
+        large initial velocity covariance).
+    cost : str
+        Association cost ``1 - IoU`` (``"iou"``).
+    high_score : float
+        0: one association pass over all detections (no low-score second pass).
+    new_track_score : float
+        0: any unmatched detection starts a track.
+    score_threshold : float
+        0: no detection is ignored.
+    report_coasting : int
+        0: a track is never reported while coasting.
+    confirm_at_start : bool
+        Confirm tracks born in the first ``min_hits`` frames at once, as SORT does.
     **params
         Any other :class:`~livetrack.track.multi.MultiTracker` parameter.
     """
-    defaults: dict[str, Any] = dict(
-        size="area_aspect",
-        size_scaled=False,
-        process_noise=0.1,
-        measurement_noise=(1.0, 10**0.5),
-        init_rate_std=100.0,
-        cost="iou",
-        high_score=0.0,
-        new_track_score=0.0,
-        score_threshold=0.0,
-        report_coasting=0,
-        confirm_at_start=True,
-    )
-    defaults.update(params)
     from livetrack.track.multi import MultiTracker
 
-    return MultiTracker(min_hits=min_hits, max_misses=max_misses, max_cost=max_cost, **defaults)
+    return MultiTracker(
+        min_hits=min_hits,
+        max_misses=max_misses,
+        max_cost=max_cost,
+        size=size,
+        size_scaled=size_scaled,
+        process_noise=process_noise,
+        measurement_noise=measurement_noise,
+        init_rate_std=init_rate_std,
+        cost=cost,
+        high_score=high_score,
+        new_track_score=new_track_score,
+        score_threshold=score_threshold,
+        report_coasting=report_coasting,
+        confirm_at_start=confirm_at_start,
+        **params,
+    )

@@ -26,7 +26,7 @@ import re
 import sys
 import types
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -175,12 +175,14 @@ def _accepts(hint: Any, value: Any) -> bool:
         return any(_accepts(arm, value) for arm in typing.get_args(hint))
     base = origin or hint
     if base is bool:
-        return isinstance(value, numbers.Integral) or type(value).__name__ == "bool_"
+        return type(value).__name__ in ("bool", "bool_") or (
+            isinstance(value, numbers.Integral) and value in (0, 1)
+        )
     if base is int or base is float:
         return isinstance(value, numbers.Real)
     if base is str or (isinstance(base, type) and issubclass(base, os.PathLike)):
         return isinstance(value, str | os.PathLike)
-    if base is tuple or base is list:
+    if base is tuple or base is list or base is Sequence:
         return isinstance(value, tuple | list) or type(value).__name__ == "ndarray"
     if base is dict or base is Mapping:
         return isinstance(value, Mapping)

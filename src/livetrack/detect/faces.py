@@ -160,6 +160,8 @@ class YuNetFaceDetector(FaceDetector):
 
     Raises
     ------
+    ConfigError
+        For a parameter out of its range.
     ModelError
         When no model is found, or the file is missing, unreadable or not a
         YuNet ONNX model; the message names the path and how to provide one.
@@ -176,13 +178,15 @@ class YuNetFaceDetector(FaceDetector):
         max_side: int = 640,
     ) -> None:
         if not 0.0 <= confidence <= 1.0:
-            raise ValueError(f"confidence must be in [0, 1], got {confidence}")
+            raise ConfigError(f"YuNet face detector: confidence={confidence!r} must lie in [0, 1]")
         if not 0.0 <= nms <= 1.0:
-            raise ValueError(f"nms must be in [0, 1], got {nms}")
+            raise ConfigError(f"YuNet face detector: nms={nms!r} must lie in [0, 1]")
         if top_k < 1:
-            raise ValueError(f"top_k must be at least 1, got {top_k}")
+            raise ConfigError(f"YuNet face detector: top_k={top_k!r} must be at least 1")
         if max_side < 0:
-            raise ValueError(f"max_side must be >= 0 (0: no shrinking), got {max_side}")
+            raise ConfigError(
+                f"YuNet face detector: max_side={max_side!r} must be >= 0 (0: no shrinking)"
+            )
         if model_path is None:
             model_path = default_yunet_path()
             if model_path is None:
@@ -271,6 +275,8 @@ class HaarFaceDetector(FaceDetector):
 
     Raises
     ------
+    ConfigError
+        For a parameter out of its range.
     ModelError
         When the cascade file is missing or not a cascade.
     """
@@ -287,15 +293,17 @@ class HaarFaceDetector(FaceDetector):
         min_score: float = 0.0,
     ) -> None:
         if scale_factor <= 1.0:
-            raise ValueError(f"scale_factor must be > 1, got {scale_factor}")
+            raise ConfigError(f"Haar face detector: scale_factor={scale_factor!r} must be > 1")
         if min_neighbors < 0:
-            raise ValueError(f"min_neighbors must be >= 0, got {min_neighbors}")
+            raise ConfigError(f"Haar face detector: min_neighbors={min_neighbors!r} must be >= 0")
         if min_size < 1:
-            raise ValueError(f"min_size must be at least 1 pixel, got {min_size}")
+            raise ConfigError(f"Haar face detector: min_size={min_size!r} must be at least 1 pixel")
         if max_side < 0:
-            raise ValueError(f"max_side must be >= 0 (0: no shrinking), got {max_side}")
+            raise ConfigError(
+                f"Haar face detector: max_side={max_side!r} must be >= 0 (0: no shrinking)"
+            )
         if not 0.0 <= min_score <= 1.0:
-            raise ValueError(f"min_score must be in [0, 1], got {min_score}")
+            raise ConfigError(f"Haar face detector: min_score={min_score!r} must lie in [0, 1]")
         path = Path(cascade)
         if not path.is_file():
             path = Path(cv2.data.haarcascades) / cascade

@@ -230,6 +230,8 @@ class GradientModel(BackgroundModel):
             raise ConfigError(f"{who}: foreground_rate={foreground_rate} must be in [0, 1]")
         _check_mask_size(who, "median_size", median_size)
         _check_mask_size(who, "close_size", close_size)
+        if not init_sigma > 0:
+            raise ConfigError(f"{who}: init_sigma={init_sigma} must be > 0, e.g. 4")
         self.alpha = float(alpha)
         self.low = float(low)
         self.high = float(high)

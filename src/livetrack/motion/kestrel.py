@@ -339,6 +339,8 @@ class Kestrel(BackgroundModel):
             raise ConfigError(f"{who}: lbsp_threshold={lbsp_threshold!r} must be in (0, 1]")
         if not (isinstance(max_radius_scale, int | float) and max_radius_scale >= 1.0):
             raise ConfigError(f"{who}: max_radius_scale={max_radius_scale!r} must be >= 1")
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ConfigError(f"{who}: seed={seed!r} must be an integer >= 0")
         self.samples = int(samples)
         self.min_matches = int(min_matches)
         self.color_radius = int(color_radius)

@@ -314,9 +314,21 @@ class OpenCVGSOC(_OpenCVSubtractor):
     ) -> None:
         if n_samples < 1 or hits_threshold < 1:
             raise ConfigError(f"gsoc: n_samples={n_samples} and hits_threshold={hits_threshold} must be >= 1")
+        if not 2 <= n_samples <= 1023:  # OpenCV's own bounds (an assertion there)
+            raise ConfigError(f"gsoc: n_samples={n_samples} must lie in [2, 1023]")
         for pname, value in (("replace_rate", replace_rate), ("propagation_rate", propagation_rate)):
             if not 0.0 <= value <= 1.0:
                 raise ConfigError(f"gsoc: {pname}={value} must be a probability in [0, 1]")
+        if not 0.0 < blinking_supression_decay < 1.0:
+            raise ConfigError(
+                f"gsoc: blinking_supression_decay={blinking_supression_decay} must lie in (0, 1)"
+            )
+        for pname, value in (
+            ("noise_removal_threshold_fac_bg", noise_removal_threshold_fac_bg),
+            ("noise_removal_threshold_fac_fg", noise_removal_threshold_fac_fg),
+        ):
+            if not 0.0 <= value < 0.5:
+                raise ConfigError(f"gsoc: {pname}={value} must lie in [0, 0.5)")
         self.camera_motion_compensation = bool(camera_motion_compensation)
         self.n_samples = int(n_samples)
         self.replace_rate = float(replace_rate)

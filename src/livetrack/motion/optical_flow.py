@@ -90,6 +90,8 @@ class FarnebackFlow(BackgroundModel):
             )
         if poly_n not in (5, 7):
             raise ConfigError(f"flow: poly_n={poly_n} must be 5 or 7")
+        if not poly_sigma > 0:
+            raise ConfigError(f"flow: poly_sigma={poly_sigma} must be > 0, e.g. 1.1 for poly_n 5")
         if post_median not in (0, 1) and (post_median < 3 or post_median % 2 == 0):
             raise ConfigError(f"flow: post_median={post_median} must be 0, 1 or an odd size >= 3")
         if not 0.0 < background_rate <= 1.0:

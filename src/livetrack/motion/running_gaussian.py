@@ -183,6 +183,10 @@ class RunningGaussian(BackgroundModel):
             raise ConfigError(f"{who}: foreground_rate={foreground_rate} must be in [0, 1]")
         if median_size < 0 or (median_size > 1 and median_size % 2 == 0):
             raise ConfigError(f"{who}: median_size={median_size} must be 0, 1 or odd")
+        if not init_sigma > 0:
+            raise ConfigError(f"{who}: init_sigma={init_sigma} must be > 0 grey levels, e.g. 15")
+        if warmup < 0:
+            raise ConfigError(f"{who}: warmup={warmup} must be >= 0 frames")
         self.alpha = float(alpha)
         self.low = float(low)
         self.high = float(high)

@@ -167,6 +167,11 @@ class ParticleFilterTracker(SingleTracker):
             raise ConfigError(f"particle: need ring >= 1 and ring_weight >= 0, got {ring}, {ring_weight}")
         if not 0 <= learning_rate <= 1:
             raise ConfigError(f"particle: learning_rate must be in [0, 1], got {learning_rate}")
+        if not (0 <= min_saturation <= 1 and 0 <= min_value <= 1):
+            raise ConfigError(
+                f"particle: min_saturation and min_value must be in [0, 1], got {min_saturation}, "
+                f"{min_value}"
+            )
         if not 0 < min_scale <= 1 <= max_scale:
             raise ConfigError(f"particle: need 0 < min_scale <= 1 <= max_scale, got {min_scale}, {max_scale}")
         self.n_particles = int(n_particles)

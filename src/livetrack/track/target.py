@@ -33,7 +33,7 @@ tracking it cheaply, and getting it back after it was lost::
   candidate's appearance similarity reaches ``relock_threshold``.  After
   ``recovery_timeout`` frames the machine returns to LOCKING.
 
-Appearance similarity (:class:`~livetrack.track.single.kalman_assist.Appearance`) is
+Appearance similarity (:class:`~livetrack.track.single.appearance.Appearance`) is
 the geometric mean of the masked zero-mean normalised cross-correlation with the
 stored template (Lewis, "Fast normalized cross-correlation", Vision Interface
 1995) and the Bhattacharyya coefficient of kernel-masked colour histograms
@@ -72,14 +72,10 @@ from livetrack.detect.motion import MotionDetector
 from livetrack.errors import ConfigError, ModelError
 from livetrack.motion.base import as_uint8_image
 from livetrack.track.assignment import iou_matrix
-from livetrack.track.single.base import SingleTracker, check_box
-from livetrack.track.single.kalman_assist import (
-    ASSIST_MODELS,
-    Appearance,
-    KalmanAssisted,
-    build_single_tracker,
-    clip_box,
-)
+from livetrack.track.single.appearance import Appearance
+from livetrack.track.single.base import SingleTracker, check_box, clip_box
+from livetrack.track.single.kalman_assist import ASSIST_MODELS, KalmanAssisted
+from livetrack.track.single.registry import build_single_tracker
 from livetrack.types import Detections, Frame
 
 __all__ = ["TargetResult", "TargetState", "TargetTracker", "Transition"]

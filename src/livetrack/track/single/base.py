@@ -1,8 +1,9 @@
-"""The single-object tracker interface.
+"""The single-object tracker interface and its box checks.
 
 A tracker is initialised on one frame with the target's box and then follows
 it frame by frame.  Boxes are ``xyxy`` float pixels (x2, y2 exclusive, as
-``cv2.boundingRect``), like everywhere inside livetrack.
+``cv2.boundingRect``), like everywhere inside livetrack; :func:`check_box`
+validates one and :func:`clip_box` / :func:`clip_region` clip one to an image.
 """
 
 from __future__ import annotations
@@ -53,6 +54,19 @@ def check_box(box: np.ndarray | tuple | list, image_shape: tuple[int, ...], who:
     if b[2] <= 0 or b[3] <= 0 or b[0] >= w or b[1] >= h:
         raise ConfigError(f"{who}: box {b.tolist()} lies outside the {w}x{h} image")
     return b.astype(np.float32)
+
+
+def clip_box(box: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """``box`` (``xyxy``) clipped to an image of ``shape``, as float64."""
+    h, w = shape[:2]
+    return np.array([max(0.0, box[0]), max(0.0, box[1]), min(float(w), box[2]),
+                     min(float(h), box[3])], np.float64)
+
+
+def clip_region(box: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    """The integer pixel region ``x1, y1, x2, y2`` covering ``box`` clipped to the image."""
+    c = clip_box(box, shape)
+    return (int(np.floor(c[0])), int(np.floor(c[1])), int(np.ceil(c[2])), int(np.ceil(c[3])))
 
 
 class SingleTracker(ABC):

@@ -74,15 +74,15 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-import cv2
 import numpy as np
 
 from livetrack.errors import ConfigError, ModelError
 from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z
-from livetrack.track.single.base import SingleTracker, TrackResult
+from livetrack.track.single.appearance import Appearance
+from livetrack.track.single.base import SingleTracker, TrackResult, clip_region
+from livetrack.track.single.registry import build_single_tracker
 
-__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "MAX_REWIND", "Appearance", "KalmanAssisted",
-           "build_single_tracker", "clip_box"]
+__all__ = ["ASSIST_MODELS", "DEFAULT_PROCESS_NOISE", "MAX_REWIND", "KalmanAssisted"]
 
 #: supported motion models (a subset of :data:`livetrack.track.kalman.MOTION_MODELS`)
 ASSIST_MODELS = ("cv", "ca")
@@ -96,207 +96,6 @@ MAX_REWIND = 8
 _KEY_SCORE = 0.9  # the key patch is refreshed while the score is >= this times ...
 _KEY_MEMORY = 0.05  # ... a slow running mean of the accepted scores
 _KEY_CONTEXT = 1.0  # key patch = box grown by this many box sizes on each side
-_HIST_BINS = 8  # per BGR channel
-_BLUR = 1.0  # Gaussian sigma (pixels) applied before every appearance comparison
-_TEMPLATE_MAX = 48  # stored template: longer side at most this many pixels
-_CORE = 0.7  # the search template is the central 70 % of the box (inside an ellipse)
-_PEAKS = 3  # candidates taken from each correlation map
-
-
-def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | None,
-                         who: str) -> SingleTracker:
-    """A :class:`SingleTracker` from an instance or a registry name.
-
-    Parameters
-    ----------
-    tracker : SingleTracker or str
-        An instance (returned as is) or a name of
-        :data:`livetrack.track.single.registry.SINGLE_TRACKERS`.
-    params : dict or None
-        Constructor keyword arguments when ``tracker`` is a name.
-    who : str
-        Caller name for error messages.
-
-    Raises
-    ------
-    ConfigError
-        For an unknown name, bad parameters, or parameters given with an instance.
-    ModelError
-        When the name is registered but its module is not installed yet.
-    """
-    if isinstance(tracker, SingleTracker):
-        if params:
-            raise ConfigError(
-                f"{who}: tracker_params apply only when the tracker is given by name; "
-                "set them on the tracker instance instead"
-            )
-        return tracker
-    if not isinstance(tracker, str):
-        raise ConfigError(
-            f"{who}: tracker must be a SingleTracker or a registry name, got {type(tracker).__name__}"
-        )
-    from livetrack.track.single.registry import SINGLE_TRACKERS
-
-    entry = SINGLE_TRACKERS.entry(tracker)  # ConfigError listing the names when unknown
-    try:
-        built = SINGLE_TRACKERS.build(tracker, **(params or {}))
-    except (ImportError, AttributeError) as exc:
-        raise ModelError(
-            f"{who}: single-object tracker {tracker!r} ({entry.target}) is not available: {exc}; "
-            "choose another name or pass a SingleTracker instance"
-        ) from exc
-    if not isinstance(built, SingleTracker):
-        raise ModelError(f"{who}: {entry.target} did not build a SingleTracker")
-    return built
-
-
-def clip_box(box: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    """``box`` (``xyxy``) clipped to an image of ``shape``, as float64."""
-    h, w = shape[:2]
-    return np.array([max(0.0, box[0]), max(0.0, box[1]), min(float(w), box[2]),
-                     min(float(h), box[3])], np.float64)
-
-
-def _int_region(box: np.ndarray, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
-    c = clip_box(box, shape)
-    return (int(np.floor(c[0])), int(np.floor(c[1])), int(np.ceil(c[2])), int(np.ceil(c[3])))
-
-
-def _ellipse_mask(w: int, h: int) -> np.ndarray:
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    u = (xx + 0.5) / w * 2.0 - 1.0
-    v = (yy + 0.5) / h * 2.0 - 1.0
-    return ((u * u + v * v) <= 1.0).astype(np.uint8) * 255
-
-
-def _bgr(image: np.ndarray) -> np.ndarray:
-    return image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-
-
-def _smooth(image: np.ndarray, region: tuple[int, int, int, int]) -> np.ndarray:
-    """BGR crop ``x1, y1, x2, y2`` of ``image`` after a Gaussian blur of ``_BLUR`` pixels.
-
-    The blur makes the correlation tolerant of the sub-pixel misalignment between integer
-    boxes and a moving target: on the synthetic scenes it raises the worst same-object
-    similarity from about 0.4 to 0.75 while different objects stay below 0.35.
-    """
-    x1, y1, x2, y2 = region
-    h, w = image.shape[:2]
-    m = int(np.ceil(3 * _BLUR))
-    X1, Y1, X2, Y2 = max(0, x1 - m), max(0, y1 - m), min(w, x2 + m), min(h, y2 + m)
-    sub = cv2.GaussianBlur(_bgr(image[Y1:Y2, X1:X2]), (0, 0), _BLUR)
-    return sub[y1 - Y1:y2 - Y1, x1 - X1:x2 - X1]
-
-
-class Appearance:
-    """A target's stored appearance: a BGR template with an elliptic mask and a colour histogram.
-
-    :meth:`similarity` is the geometric mean of the masked zero-mean normalised
-    cross-correlation with the template (Lewis, "Fast normalized cross-correlation",
-    Vision Interface 1995) and the Bhattacharyya coefficient of the masked colour histograms
-    (Comaniciu, Ramesh & Meer 2003), both after a 1-pixel Gaussian blur: the template
-    separates objects of different shape and texture, the histogram objects of different
-    colour, and the blur tolerates the sub-pixel misalignment of integer boxes.
-
-    Parameters
-    ----------
-    image : np.ndarray
-        Frame (BGR or gray uint8).
-    box : np.ndarray
-        ``xyxy`` box of the target in it (at least 3 x 3 pixels inside the image).
-
-    Raises
-    ------
-    ConfigError
-        When the box holds fewer than 3 x 3 pixels of the image.
-    """
-
-    def __init__(self, image: np.ndarray, box: np.ndarray) -> None:
-        patch = self._patch(image, box)
-        if patch is None:
-            raise ConfigError(
-                f"Appearance: box {np.asarray(box).tolist()} holds under 3x3 pixels of the image; "
-                "give a larger box"
-            )
-        h, w = patch.shape[:2]
-        s = min(1.0, _TEMPLATE_MAX / max(h, w))
-        self.size = (max(3, round(w * s)), max(3, round(h * s)))
-        self.mask = _ellipse_mask(*self.size)
-        self.template = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        self.hist = self._hist(self.template)
-
-    @staticmethod
-    def _patch(image: np.ndarray, box: np.ndarray) -> np.ndarray | None:
-        """The BGR pixels inside ``box``, smoothed (see :func:`_smooth`)."""
-        x1, y1, x2, y2 = _int_region(box, image.shape)
-        if x2 - x1 < 3 or y2 - y1 < 3:
-            return None
-        return _smooth(image, (x1, y1, x2, y2))
-
-    def _hist(self, patch: np.ndarray) -> np.ndarray:
-        hist = cv2.calcHist([patch.astype(np.float32)], [0, 1, 2], self.mask,
-                            [_HIST_BINS] * 3, [0, 256] * 3)
-        return hist / max(float(hist.sum()), 1e-9)
-
-    def similarity(self, image: np.ndarray, box: np.ndarray) -> tuple[float, float, float]:
-        """``(score, ncc, bhattacharyya)`` of the image inside ``box`` against the model.
-
-        The part of ``box`` outside the image counts as a mismatch (the score is scaled by
-        the fraction of the box inside the image).
-        """
-        b = np.asarray(box, np.float64)
-        area = max((b[2] - b[0]) * (b[3] - b[1]), 1e-9)
-        c = clip_box(b, image.shape)
-        inside = max(0.0, (c[2] - c[0])) * max(0.0, (c[3] - c[1])) / area
-        patch = self._patch(image, b)
-        if patch is None or inside <= 0:
-            return 0.0, 0.0, 0.0
-        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        r = cv2.matchTemplate(patch, self.template, cv2.TM_CCOEFF_NORMED, mask=self.mask)
-        ncc = float(np.nan_to_num(r[0, 0], nan=0.0, posinf=0.0, neginf=0.0))
-        bc = 1.0 - cv2.compareHist(self._hist(patch), self.hist, cv2.HISTCMP_BHATTACHARYYA) ** 2
-        score = float(np.sqrt(max(ncc, 0.0) * max(bc, 0.0)) * min(1.0, inside))
-        return score, ncc, float(bc)
-
-    def blend(self, image: np.ndarray, box: np.ndarray, rate: float) -> None:
-        """Running-average update of the template and the histogram."""
-        patch = self._patch(image, box)
-        if patch is None or rate <= 0:
-            return
-        patch = cv2.resize(patch, self.size, interpolation=cv2.INTER_AREA).astype(np.float32)
-        cv2.addWeighted(self.template, 1.0 - rate, patch, rate, 0.0, dst=self.template)
-        self.hist = (1.0 - rate) * self.hist + rate * self._hist(patch)
-
-    def search(self, image: np.ndarray, region: np.ndarray, size: tuple[float, float],
-               scale: float) -> list[np.ndarray]:
-        """Boxes of size ``size`` at the best correlation peaks of the core template in
-        ``region`` (``xyxy``), searched at ``scale`` times the image resolution."""
-        x1, y1, x2, y2 = _int_region(region, image.shape)
-        w, h = size
-        cw, ch = max(3, round(_CORE * w * scale)), max(3, round(_CORE * h * scale))
-        rw, rh = round((x2 - x1) * scale), round((y2 - y1) * scale)
-        if rw < cw + 1 or rh < ch + 1:
-            return []
-        sub = _smooth(image, (x1, y1, x2, y2))
-        if scale != 1.0:
-            sub = cv2.resize(sub, (rw, rh), interpolation=cv2.INTER_AREA)
-        tw, th = self.size
-        m0, m1 = round(tw * (1 - _CORE) / 2), round(th * (1 - _CORE) / 2)
-        core = self.template[m1:th - m1, m0:tw - m0]
-        core = cv2.resize(core, (cw, ch), interpolation=cv2.INTER_AREA)
-        resp = cv2.matchTemplate(sub.astype(np.float32), core, cv2.TM_CCOEFF_NORMED)
-        resp = np.nan_to_num(resp, nan=-1.0, posinf=-1.0, neginf=-1.0)
-        k = max(3, (min(cw, ch) // 2) | 1)
-        peak = (resp >= cv2.dilate(resp, np.ones((k, k), np.uint8))) & (resp > 0.2)
-        ys, xs = np.nonzero(peak)
-        if not len(ys):
-            return []
-        order = np.argsort(resp[ys, xs])[::-1][:_PEAKS]
-        cx = x1 + (xs[order] + cw / 2.0) / scale
-        cy = y1 + (ys[order] + ch / 2.0) / scale
-        return [np.array([x - w / 2, y - h / 2, x + w / 2, y + h / 2]) for x, y in zip(cx, cy,
-                                                                                   strict=True)]
-
 
 
 class KalmanAssisted(SingleTracker):
@@ -326,7 +125,7 @@ class KalmanAssisted(SingleTracker):
     verify : callable or None
         ``verify(image, box) -> float`` appearance similarity in ``[0, 1]`` that a
         re-acquired measurement (after coasting) must reach ``verify_threshold`` with;
-        ``None`` uses the :class:`Appearance` similarity with the key patch, the target at
+        ``None`` uses the :class:`~livetrack.track.single.appearance.Appearance` similarity with the key patch, the target at
         the last confident frame.  A given ``verify`` must also pass for the key patch to be
         refreshed.
     verify_threshold : float
@@ -640,8 +439,8 @@ class KalmanAssisted(SingleTracker):
         w, h = float(box[2] - box[0]), float(box[3] - box[1])
         grown = np.array([box[0] - _KEY_CONTEXT * w, box[1] - _KEY_CONTEXT * h,
                           box[2] + _KEY_CONTEXT * w, box[3] + _KEY_CONTEXT * h])
-        x1, y1, x2, y2 = _int_region(grown, image.shape)
-        bx1, by1, bx2, by2 = _int_region(box, image.shape)
+        x1, y1, x2, y2 = clip_region(grown, image.shape)
+        bx1, by1, bx2, by2 = clip_region(box, image.shape)
         if x2 - x1 < 2 or y2 - y1 < 2 or bx2 - bx1 < 3 or by2 - by1 < 3:
             return
         origin = np.array([x1, y1], np.float64)

@@ -1,8 +1,19 @@
-"""The registry of single-object trackers: one line per method."""
+"""The registry of single-object trackers: one line per method, and :func:`build_single_tracker`.
+
+``SINGLE_TRACKERS.build("dcf")`` builds a tracker and
+``SINGLE_TRACKERS.describe("dcf")`` documents its parameters;
+:func:`build_single_tracker` is how a wrapper (``KalmanAssisted``,
+``TargetTracker``) takes its inner tracker as an instance or a name.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
+from livetrack.errors import ConfigError, ModelError
 from livetrack.registry import Registry
+from livetrack.track.single.base import SingleTracker
 
 SINGLE_TRACKERS = Registry("single-object tracker")
 
@@ -26,3 +37,55 @@ SINGLE_TRACKERS.add(
 
 #: what ``livetrack track`` uses without ``--tracker``
 DEFAULT_SINGLE_TRACKER = "dcf"
+
+
+def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | None,
+                         who: str) -> SingleTracker:
+    """A :class:`SingleTracker` from an instance or a registry name.
+
+    Parameters
+    ----------
+    tracker : SingleTracker or str
+        An instance (returned as is) or a name of
+        :data:`livetrack.track.single.registry.SINGLE_TRACKERS`.
+    params : dict or None
+        Constructor keyword arguments when ``tracker`` is a name.
+    who : str
+        Caller name for error messages.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, bad parameters, or parameters given with an instance.
+    ModelError
+        When the name is registered but its module is not installed yet.
+    """
+    if isinstance(tracker, SingleTracker):
+        if params:
+            raise ConfigError(
+                f"{who}: tracker_params apply only when the tracker is given by name; "
+                "set them on the tracker instance instead"
+            )
+        return tracker
+    if not isinstance(tracker, str):
+        raise ConfigError(
+            f"{who}: tracker must be a SingleTracker or a registry name, got {type(tracker).__name__}"
+        )
+    entry = SINGLE_TRACKERS.entry(tracker)  # ConfigError listing the names when unknown
+    try:
+        factory = entry.load()
+    except (ImportError, AttributeError) as exc:
+        raise ModelError(
+            f"{who}: single-object tracker {tracker!r} ({entry.target}) is not available: {exc}; "
+            "choose another name or pass a SingleTracker instance"
+        ) from exc
+    if params is not None and not isinstance(params, Mapping):
+        raise ConfigError(
+            f"{who}: tracker_params={params!r} must be a dict of keyword arguments or None"
+        )
+    params = dict(params or {})
+    SINGLE_TRACKERS.check(tracker, params, factory)
+    built = factory(**params)
+    if not isinstance(built, SingleTracker):
+        raise ModelError(f"{who}: {entry.target} did not build a SingleTracker")
+    return built

@@ -21,6 +21,7 @@ from livetrack.apps.run import (
     split_params,
     track_detections,
     track_detections_command,
+    tracker_parameter_names,
 )
 from livetrack.errors import ConfigError, DatasetError, LivetrackError, SourceError
 from livetrack.io.events import read_events
@@ -95,6 +96,19 @@ def test_motion_tracker_defaults_and_overrides():
     assert build_tracker().new_track_score == TRACKERS.build(DEFAULT_TRACKER).new_track_score
     for name in TRACKERS.names():  # presets forwarding **params accept them too
         build_tracker(name, motion=True)
+
+
+def test_tracker_parameter_names_are_the_described_ones():
+    import dataclasses
+
+    from livetrack.track.config import MultiTrackerConfig
+
+    fields = {f.name for f in dataclasses.fields(MultiTrackerConfig)}
+    assert tracker_parameter_names("kalman") == fields
+    assert tracker_parameter_names("sort") == fields
+    assert tracker_parameter_names("kalman_ca") == fields - {"motion_model"}  # the preset fixes it
+    for name in TRACKERS.names():
+        assert tracker_parameter_names(name) == {p.name for p in TRACKERS.describe(name)}
 
 
 def test_run_max_frames_and_params(tmp_path):

@@ -158,7 +158,7 @@ def _resolve(annotation: Any, owner: Any) -> Any:
         return annotation
     module = sys.modules.get(getattr(owner, "__module__", ""), None)
     try:
-        return eval(annotation, dict(vars(module)) if module else {})  # the factory's own source
+        return eval(annotation, vars(module) if module else {})  # the factory's own source
     except Exception:
         return None
 
@@ -277,7 +277,7 @@ class Registry:
             sig.bind(**params)
         except TypeError as exc:
             raise ConfigError(
-                f"{self.family} {name!r}: {exc}; see `livetrack methods` for its parameters"
+                f"{self.family} {name!r}: {exc}; give every required parameter by name"
             ) from None
         for key, value in params.items():
             if key not in hints:

@@ -242,7 +242,7 @@ class Tracks:
     state : np.ndarray
         ``(N,)`` int8 state codes, indexes into :data:`STATE_CODES` (use
         :meth:`states`, :meth:`in_state` or :meth:`with_state` rather than codes).
-    score, class_id, detection_index, age, hits, misses, velocity : np.ndarray, optional
+    score, class_id, detection_index, age, hits, misses, velocity : np.ndarray or None, optional
         ``(N,)`` float32 score, int32 class id (default 0), int64 matched
         detection index (default -1), int64 age, hits and misses (default 0),
         ``(N, 2)`` float32 centre velocity in pixels per frame (default 0).
@@ -273,9 +273,9 @@ class Tracks:
         n = len(self.xyxy)
 
         def column(value: Any, dtype: Any, default: float, name: str, shape=()) -> np.ndarray:
-            arr = np.asarray(value, dtype)
-            if arr.size == 0 and n:
+            if value is None or (n and np.size(value) == 0):
                 return np.full((n, *shape), default, dtype)
+            arr = np.asarray(value, dtype)
             arr = arr.reshape(-1, *shape)
             if len(arr) != n:
                 raise ValueError(f"Tracks: {n} boxes but {len(arr)} values of {name}")

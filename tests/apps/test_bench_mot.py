@@ -66,7 +66,8 @@ def test_run_rows_and_ratio(monkeypatch):
     assert r["frames"] == 40 and r["livetrack_ups"] > 0
     assert r["norfair_ups"] is None and "setup_norfair.sh" in r["note"]
     if r["motpy_ups"] is not None:
-        assert r["ratio_to_motpy"] == pytest.approx(r["livetrack_ups"] / r["motpy_ups"], abs=0.006)  # rounded to 2 places
+        # the ratio is of the unrounded rates, rounded to 2 places; the rates are rounded too
+        assert r["ratio_to_motpy"] == pytest.approx(r["livetrack_ups"] / r["motpy_ups"], rel=0.01)
     text = bench_mot.format_table(rows)
     assert "synthetic-20" in text and "x motpy" in text
 

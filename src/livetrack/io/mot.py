@@ -336,11 +336,22 @@ def read_mot_tracks(path: str | Path) -> dict[int, MotBoxes]:
 # --------------------------------------------------------------------------- writing
 
 
-def track_rows(frame: int, tracks: Tracks | Iterable[Track]) -> list[Row] | np.ndarray:
-    """Rows ``frame, id, x, y, w, h, score`` of the tracks reported for one 1-based frame.
+def track_rows_array(frame: int, tracks: Tracks) -> np.ndarray:
+    """``(N, 7)`` float64 rows ``frame, id, x, y, w, h, score`` of one 1-based frame's tracks.
 
-    A :class:`~livetrack.types.Tracks` gives an ``(N, 7)`` float64 array (no
-    per-track Python work), an iterable of :class:`Track` a list of tuples.
+    Examples
+    --------
+    >>> t = Tracks(np.array([[10, 20, 40, 60]]), id=[3], score=[0.5])
+    >>> track_rows_array(1, t).tolist()
+    [[1.0, 3.0, 10.0, 20.0, 30.0, 40.0, 0.5]]
+    """
+    xywh = tracks.xywh.astype(np.float64)
+    return np.column_stack([np.full(len(tracks), float(frame)), tracks.id.astype(np.float64),
+                            xywh, tracks.score.astype(np.float64)])
+
+
+def track_rows(frame: int, tracks: Tracks | Iterable[Track]) -> list[Row]:
+    """Rows ``frame, id, x, y, w, h, score`` of the tracks reported for one 1-based frame.
 
     Examples
     --------
@@ -348,13 +359,9 @@ def track_rows(frame: int, tracks: Tracks | Iterable[Track]) -> list[Row] | np.n
     >>> t = Track(3, TrackState.TRACKING, np.array([10, 20, 40, 60], np.float32), np.zeros(2), 0.5)
     >>> track_rows(1, [t])
     [(1, 3, 10.0, 20.0, 30.0, 40.0, 0.5)]
-    >>> track_rows(1, Tracks.from_tracks([t])).tolist()
-    [[1.0, 3.0, 10.0, 20.0, 30.0, 40.0, 0.5]]
     """
     if isinstance(tracks, Tracks):
-        xywh = tracks.xywh.astype(np.float64)
-        return np.column_stack([np.full(len(tracks), float(frame)), tracks.id.astype(np.float64),
-                                xywh, tracks.score.astype(np.float64)])
+        return [(int(r[0]), int(r[1]), *r[2:]) for r in track_rows_array(frame, tracks).tolist()]
     out: list[Row] = []
     for t in tracks:
         x1, y1, x2, y2 = (float(v) for v in np.asarray(t.xyxy, np.float64).reshape(4))
@@ -473,7 +480,10 @@ class MotTrackWriter:
 
     def write(self, frame: int, tracks: Tracks | Iterable[Track]) -> None:
         """Append the tracks reported for 1-based ``frame``."""
-        self.write_rows(track_rows(frame, tracks))
+        if isinstance(tracks, Tracks):
+            self.write_rows(track_rows_array(frame, tracks))
+        else:
+            self.write_rows(track_rows(frame, tracks))
 
     def write_rows(self, rows: Iterable[Sequence[float]] | np.ndarray) -> None:
         """Append rows ``frame, id, x, y, w, h, score`` (whole lines, one write)."""

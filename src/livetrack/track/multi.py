@@ -91,7 +91,7 @@ from livetrack.track.kernels import (
     TRACKING,
     numba_kernels,
 )
-from livetrack.types import Detections, Event, Track, TrackState
+from livetrack.types import STATE_CODES, Detections, Event, Tracks, TrackState
 
 __all__ = ["COSTS", "MultiTracker"]
 
@@ -104,7 +104,9 @@ COSTS: dict[str, float] = {
     "mahalanobis": chi2_gate(4, 0.99),  # squared Mahalanobis distance
 }
 
-_STATES = (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY)
+if STATE_CODES[:3] != (TrackState.LOCKING, TrackState.TRACKING, TrackState.RECOVERY) or (
+    LOCKING, TRACKING, RECOVERY) != (0, 1, 2):  # pragma: no cover - a layout bug
+    raise ImportError("track.kernels state codes no longer match livetrack.types.STATE_CODES")
 
 
 def _nz(mask: np.ndarray) -> np.ndarray:
@@ -303,7 +305,7 @@ class MultiTracker:
         detections: Detections,
         image: np.ndarray | None = None,
         timestamp: float | None = None,
-    ) -> list[Track]:
+    ) -> Tracks:
         """Advance one frame with ``detections``; return the tracks to report for it.
 
         Parameters
@@ -317,8 +319,8 @@ class MultiTracker:
 
         Returns
         -------
-        list[Track]
-            Confirmed tracks matched this frame, plus RECOVERY tracks within
+        Tracks
+            Columns of the confirmed tracks matched this frame, plus RECOVERY tracks within
             ``report_coasting`` missed frames (and LOCKING tracks if ``report_tentative``),
             in increasing id order.  ``detection_index`` indexes ``detections``.
             The events of the frame (started = confirmed, lost = entered RECOVERY,
@@ -617,30 +619,23 @@ class MultiTracker:
         vel = x[:, 4:6].astype(np.float32) if self._velocity else np.zeros((len(rows), 2), np.float32)
         return rows, boxes, vel, d
 
-    def _report(self, det_of: np.ndarray) -> list[Track]:
+    def _report(self, det_of: np.ndarray) -> Tracks:
+        """The reported tracks as columns (no per-track Python work)."""
         ints = self._int
         if self._kernels is not None:
             fw, fh = self.frame_size if self.frame_size is not None else (0, 0)
-            rows, boxes, vel = self._kernels[4](
+            rows, boxes, vel = self._kernels.report(
                 self.kf.x, ints, self._flt, det_of, self.report_coasting, self.coast_iou,
                 self.report_tentative, fw, fh, self.output_box == "detection",
             )
             if not len(rows):
-                return []
+                return Tracks.empty()
             d = det_of[rows]
         else:
             rows, boxes, vel, d = self._report_rows(det_of)
             if rows is None:
-                return []
-        states = _STATES
-        return [
-            Track(i[0], states[i[1]], b, v, sc, i[4], i[2], i[3], k)
-            for i, b, v, sc, k in zip(
-                ints[rows].tolist(),
-                boxes,
-                vel,
-                self._flt[rows, SCORE].tolist(),
-                d.tolist(),
-                strict=True,
-            )
-        ]
+                return Tracks.empty()
+        i = ints[rows]
+        # the kernels' state codes are types.STATE_CODES' (checked at import)
+        return Tracks(boxes, i[:, ID], i[:, STATE].astype(np.int8), self._flt[rows, SCORE],
+                      None, d, i[:, AGE], i[:, HITS], i[:, MISSES], vel)

@@ -23,30 +23,48 @@ _EXPORTS: dict[str, str] = {
     "ConfigError": "livetrack.errors",
     "DatasetError": "livetrack.errors",
     "ModelError": "livetrack.errors",
+    "OutputError": "livetrack.errors",
     "SourceError": "livetrack.errors",
     # core types
     "Frame": "livetrack.types",
     "Detections": "livetrack.types",
+    "Tracks": "livetrack.types",
     "Track": "livetrack.types",
     "TrackState": "livetrack.types",
     "Event": "livetrack.types",
+    "FrameResult": "livetrack.types",
     # sources and detectors
     "open_source": "livetrack.io.sources",
     "MotionDetector": "livetrack.detect.motion",
+    "ScaledDetector": "livetrack.detect.scaled",
     "build_model": "livetrack.motion.registry",
     # trackers
     "MultiTracker": "livetrack.track.multi",
+    "MultiTrackerConfig": "livetrack.track.config",
     "TargetTracker": "livetrack.track.target",
+    "TargetStage": "livetrack.track.target",
     # registries (light modules: listing names imports no algorithm)
     "MODELS": "livetrack.motion.registry",
     "TRACKERS": "livetrack.track.registry",
     "SINGLE_TRACKERS": "livetrack.track.single.registry",
     "FACE_DETECTORS": "livetrack.detect.registry",
-    # pipeline, sinks, event log
+    "LIVENESS_MODELS": "livetrack.liveness.registry",
+    # the frame loop
     "Pipeline": "livetrack.pipeline",
-    "AnnotatedVideoSink": "livetrack.pipeline",
-    "MotTracksSink": "livetrack.pipeline",
-    "EventLog": "livetrack.io.events",
+    # sinks
+    "AnnotatedVideoSink": "livetrack.io.sinks",
+    "MotTracksSink": "livetrack.io.sinks",
+    "BoxesCsvSink": "livetrack.io.sinks",
+    "MaskFolderSink": "livetrack.io.sinks",
+    "EventLog": "livetrack.io.sinks",
+    # drawing
+    "draw_detections": "livetrack.draw",
+    "draw_tracks": "livetrack.draw",
+    "MaskAnnotator": "livetrack.draw",
+    "DetectionAnnotator": "livetrack.draw",
+    "TrackAnnotator": "livetrack.draw",
+    "LabelAnnotator": "livetrack.draw",
+    "CaptionAnnotator": "livetrack.draw",
 }
 
 __all__ = [*_EXPORTS, "__version__"]

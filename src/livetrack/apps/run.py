@@ -39,6 +39,9 @@ from livetrack.io.sources import open_source
 from livetrack.motion.blobs import BlobConfig
 from livetrack.motion.registry import DEFAULT_MODEL, MODELS
 from livetrack.pipeline import Pipeline
+
+# the tracker parameters `run` sets for motion blobs (``--param tracker.NAME=...`` overrides)
+from livetrack.track.config import MOTION_TRACKER_PARAMS
 from livetrack.types import Detections, FrameResult, TrackState
 
 #: the scene ``livetrack run`` uses without a SOURCE: 5 objects, one hides behind a pillar,
@@ -52,13 +55,6 @@ _PREFIXES = {"detector": "detector", "det": "detector", "model": "detector",
              "tracker": "tracker", "track": "tracker", "blobs": "blobs", "blob": "blobs"}
 
 
-#: tracker parameters ``livetrack run`` sets for motion detections: a blob's score is the
-#: fraction of its box that is foreground (a shape measure, not a confidence), so the
-#: tracker's confidence thresholds, tuned on MOT15 detector scores, are switched off
-#: (``--param tracker.new_track_score=...`` still overrides them)
-MOTION_TRACKER_PARAMS: dict[str, Any] = {
-    "score_threshold": 0.0, "high_score": 0.0, "new_track_score": 0.0,
-}
 
 
 def _trackers():

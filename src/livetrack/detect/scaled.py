@@ -3,9 +3,9 @@
 Camera systems detect motion on a small copy of the frame (motion rarely needs
 more than ~320 pixels across) and keep tracking and recording at full
 resolution.  :class:`ScaledDetector` wraps a detector: it resizes each frame to
-the working size with area averaging (``cv2.INTER_AREA``, which also
-low-pass filters the noise a background model would otherwise see), runs the
-detector, and maps the boxes (and keypoints) back to full-resolution pixels.
+the working size with area averaging, which also low-pass filters the noise a
+background model would otherwise see (:func:`downscale`), runs the detector,
+and maps the boxes (and keypoints) back to full-resolution pixels.
 The detector's mask stays at the working size; consumers resize it when they
 draw or write it (:meth:`livetrack.types.FrameResult.full_mask`).  This module
 implements no paper.
@@ -88,6 +88,28 @@ def working_size(frame_size: tuple[int, int], size: DetectSize) -> tuple[int, in
     return min(w, fw), min(h, fh)
 
 
+def downscale(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """``image`` reduced to ``size`` with area averaging, cheaply for large factors.
+
+    ``cv2.INTER_AREA`` averages every source pixel but costs ~4 ms for
+    1920x1080 -> 320x180 on one core, as much as decoding the frame.  For
+    factors of 3 and more, the frame is first resampled bilinearly to twice the
+    working size and then area-averaged by 2 (~1.3 ms): each output pixel still
+    averages 16 source pixels spread over its footprint, enough to suppress the
+    aliasing and noise a background model would otherwise see.
+
+    Examples
+    --------
+    >>> downscale(np.full((1080, 1920, 3), 7, np.uint8), (320, 180)).shape
+    (180, 320, 3)
+    """
+    h, w = image.shape[:2]
+    tw, th = size
+    if min(w / tw, h / th) >= 3.0:
+        image = cv2.resize(image, (2 * tw, 2 * th), interpolation=cv2.INTER_LINEAR)
+    return cv2.resize(image, (tw, th), interpolation=cv2.INTER_AREA)
+
+
 class ScaledDetector:
     """Run ``detector`` on frames resized to ``size``; boxes come back in frame pixels.
 
@@ -136,7 +158,7 @@ class ScaledDetector:
             self.scale = (w / self._work[0], h / self._work[1])
         if self._work == (w, h):
             return self.detector.detect(image)
-        small = cv2.resize(image, self._work, interpolation=cv2.INTER_AREA)
+        small = downscale(image, self._work)
         d = self.detector.detect(small)
         if not len(d):
             return d

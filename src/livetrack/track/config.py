@@ -287,3 +287,11 @@ def _check_frame_size(frame_size: tuple[int, int] | None) -> tuple[int, int] | N
     if w < 1 or h < 1:
         raise ConfigError(f"MultiTracker frame_size={frame_size!r} must be positive")
     return w, h
+
+
+#: parameters for detections from a motion detector: a blob's score is the fraction of its
+#: box that is foreground (a shape measure, not a confidence), so the confidence thresholds,
+#: tuned on MOT15 detector scores, are switched off (see :meth:`MultiTracker.for_motion`)
+MOTION_TRACKER_PARAMS: dict[str, float] = {
+    "score_threshold": 0.0, "high_score": 0.0, "new_track_score": 0.0,
+}

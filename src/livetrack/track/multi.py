@@ -66,7 +66,7 @@ from livetrack.track.assignment import (
     iou_matrix,
     mahalanobis_cost,
 )
-from livetrack.track.config import MultiTrackerConfig
+from livetrack.track.config import MOTION_TRACKER_PARAMS, MultiTrackerConfig
 from livetrack.track.kalman import MOTION_MODELS, BatchKalman, xyxy_to_z, z_to_xyxy
 from livetrack.track.kernels import (
     AGE,
@@ -251,6 +251,18 @@ class MultiTracker:
         self._velocity = MOTION_MODELS[c.motion_model] >= 2
         self._two_pass = self.high_score > self.score_threshold
         self.reset()
+
+    @classmethod
+    def for_motion(cls, **params: Any) -> MultiTracker:
+        """A tracker for motion-detector blobs (:data:`~livetrack.track.config.MOTION_TRACKER_PARAMS`:
+        no score thresholds, since a blob's score is its fill ratio); ``params`` override.
+
+        Examples
+        --------
+        >>> MultiTracker.for_motion(max_misses=10).config.new_track_score
+        0.0
+        """
+        return cls(**{**MOTION_TRACKER_PARAMS, **params})
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:

@@ -9,11 +9,13 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from livetrack.errors import ConfigError, ModelError
 from livetrack.registry import Registry
-from livetrack.track.single.base import SingleTracker
+
+if TYPE_CHECKING:
+    from livetrack.track.single.base import SingleTracker
 
 SINGLE_TRACKERS = Registry("single-object tracker")
 
@@ -60,6 +62,8 @@ def build_single_tracker(tracker: SingleTracker | str, params: dict[str, Any] | 
     ModelError
         When the name is registered but its module is not installed yet.
     """
+    from livetrack.track.single.base import SingleTracker
+
     if isinstance(tracker, SingleTracker):
         if params:
             raise ConfigError(

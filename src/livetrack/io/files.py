@@ -32,6 +32,20 @@ from typing import Any
 from livetrack.errors import OutputError
 
 
+class Closeable:
+    """Mixin: ``with obj:`` closes ``obj`` at the end of the block (the class defines ``close``)."""
+
+    def close(self) -> None:  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
+
+    def __enter__(self):  # noqa: ANN204 - returns the subclass
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
 def output_error(path: str | Path, what: str, exc: OSError) -> OutputError:
     """One-line :class:`OutputError` for an ``OSError`` raised while writing ``path``."""
     reason = exc.strerror or str(exc)
@@ -131,7 +145,7 @@ def atomic_write_image(path: str | Path, image: Any, what: str = "image",
     return atomic_write_bytes(p, buf.tobytes(), what)
 
 
-class LineWriter:
+class LineWriter(Closeable):
     """A text file written under its final name, whole lines at a time, flushed per call.
 
     Each :meth:`write_lines` call is one unbuffered write of whole UTF-8 lines;
@@ -216,15 +230,10 @@ class LineWriter:
         except OSError as exc:
             raise output_error(self.path, self.what, exc) from None
 
-    def __enter__(self) -> LineWriter:
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        self.close()
 
 
 __all__ = [
+    "Closeable",
     "LineWriter",
     "atomic_path",
     "atomic_write_bytes",

@@ -30,13 +30,12 @@ import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
 
 from livetrack.errors import DatasetError
-from livetrack.io.files import LineWriter, atomic_path
+from livetrack.io.files import Closeable, LineWriter, atomic_path
 from livetrack.types import Detections, Track, Tracks
 
 #: Image size and length of the MOT15 training sequences whose detections are in the shared
@@ -450,7 +449,7 @@ def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndar
     return p
 
 
-class MotTrackWriter:
+class MotTrackWriter(Closeable):
     """Stream tracker output to a MOTChallenge file, one frame at a time.
 
     Each :meth:`write` appends that frame's rows and flushes, so a live run's
@@ -502,16 +501,6 @@ class MotTrackWriter:
         """Close the file (idempotent)."""
         self._writer.close()
 
-    def __enter__(self) -> MotTrackWriter:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 # --------------------------------------------------------------------------- sequence folders

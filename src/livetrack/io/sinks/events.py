@@ -5,14 +5,13 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
-from types import TracebackType
 
 from livetrack.io.events import event_to_dict
-from livetrack.io.files import LineWriter
+from livetrack.io.files import Closeable, LineWriter
 from livetrack.types import Event, FrameResult
 
 
-class EventLog:
+class EventLog(Closeable):
     """Stream events to a JSON-lines file; also a pipeline sink.
 
     Parameters
@@ -72,15 +71,5 @@ class EventLog:
         """Close the file (idempotent)."""
         self.writer.close()
 
-    def __enter__(self) -> EventLog:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 

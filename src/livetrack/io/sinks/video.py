@@ -26,11 +26,11 @@ from livetrack.draw import (
     render,
 )
 from livetrack.errors import OutputError
-from livetrack.io.files import ensure_dir, output_error
+from livetrack.io.files import Closeable, ensure_dir, output_error
 from livetrack.types import FrameResult
 
 
-class VideoFile:
+class VideoFile(Closeable):
     """Write frames to an MP4 (``mp4v``) or AVI (``MJPG``) file, atomically on close.
 
     Parameters
@@ -110,11 +110,6 @@ class VideoFile:
             tmp.unlink(missing_ok=True)
             raise output_error(self.path, "video", exc) from None
 
-    def __enter__(self) -> VideoFile:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 class AnnotatedVideoSink:

@@ -265,6 +265,9 @@ class Pipeline:
         Working resolution of the detector (a size, or a height keeping the
         aspect ratio): the detector sees a downscaled frame and its boxes are
         mapped back to full-resolution pixels.
+    camera : str
+        Name of the camera this pipeline watches; stamped on every event that
+        has none (for stores shared by several cameras).
 
     Attributes
     ----------
@@ -297,6 +300,7 @@ class Pipeline:
         sinks: Sequence[Sink] = (),
         *,
         detect_size: tuple[int, int] | int | None = None,
+        camera: str = "",
     ) -> None:
         if detector is not None and not callable(getattr(detector, "detect", None)):
             raise ConfigError(
@@ -334,6 +338,7 @@ class Pipeline:
         self.analytics = tuple(steps)
         self.sinks = tuple(sinks)
         self.detect_size = detect_size
+        self.camera = str(camera)
         self.timings: dict[str, StageTiming] = {name: StageTiming() for name in (*STAGES, "total")}
         self.stats = RunStats()
         self._lifecycle = _Lifecycle()
@@ -391,6 +396,10 @@ class Pipeline:
         self._lifecycle.note(events)
         return events
 
+    def _stamp(self, events: Iterable[Event]) -> list[Event]:
+        """``events`` with this pipeline's camera where they have none."""
+        return [e if e.camera else dataclasses.replace(e, camera=self.camera) for e in events]
+
     def process(self, frame: Frame) -> FrameResult:
         """Run one frame through detector, tracker, analytics and sinks.
 
@@ -430,6 +439,8 @@ class Pipeline:
             result.extras.update(extras)
         for step in self.analytics:
             events.extend(step.update(result) or ())
+        if self.camera and events:
+            events[:] = self._stamp(events)
         t3 = clock()
         for sink in self.sinks:
             sink.write(result)
@@ -536,6 +547,8 @@ class Pipeline:
                     except Exception as exc:  # noqa: BLE001 - sinks are closed below, re-raised after
                         error = error or exc
             events.extend(self._lifecycle.finish(self._last_frame, reason))
+            if self.camera:
+                events = self._stamp(events)
             self.stats.count(events)
             if events:
                 for sink in self.sinks:

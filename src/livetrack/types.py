@@ -418,10 +418,16 @@ class Tracks:
 class Event:
     """Something that happened: a track started, was lost, recovered or ended; a zone was entered.
 
+    Events that last (a dwell in a zone, loitering, a stationary object, speeding) have a
+    lifecycle: one ``"start"``, any number of ``"update"`` and one ``"end"`` with the same
+    ``kind`` and ``track_id``; a moment (a line crossing, a track's lifecycle change) is
+    ``"instant"``.
+
     Attributes
     ----------
     kind : str
-        ``"track_started"``, ``"track_lost"``, ``"track_recovered"``, ``"track_ended"``, ...
+        ``"track_started"``, ``"track_lost"``, ``"track_recovered"``, ``"track_ended"``,
+        ``"zone_enter"``, ``"line_cross"``, ``"loitering"``, ... (see :data:`EVENT_KINDS`).
     frame : int
         0-based frame index.
     timestamp : float
@@ -429,7 +435,12 @@ class Event:
     track_id : int
         The track concerned, or -1.
     data : dict
-        Extra JSON-serialisable fields (box, zone name, ...).
+        Extra JSON-serialisable fields (box, zone name, ...; see :mod:`livetrack.analytics`).
+    phase : str
+        ``"start"``, ``"update"``, ``"end"`` or ``"instant"`` (:data:`PHASES`); when not
+        given, :data:`DEFAULT_PHASES` of the kind, else ``"instant"``.
+    camera : str
+        The camera (pipeline) it comes from; ``""`` for a single-camera job.
     """
 
     kind: str
@@ -437,6 +448,30 @@ class Event:
     timestamp: float = 0.0
     track_id: int = -1
     data: dict[str, Any] = field(default_factory=dict)
+    phase: str = ""
+    camera: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.phase:
+            object.__setattr__(self, "phase", DEFAULT_PHASES.get(self.kind, "instant"))
+        elif self.phase not in PHASES:
+            raise ValueError(f"Event: phase {self.phase!r} is not one of {PHASES}")
+
+
+#: the phases of an :class:`Event`
+PHASES = ("start", "update", "end", "instant")
+#: the event kinds livetrack emits (analytics may add their own)
+EVENT_KINDS = (
+    TRACK_STARTED, TRACK_LOST, TRACK_RECOVERED, TRACK_ENDED,
+    "zone_enter", "zone_exit", "line_cross", "loitering", "stationary", "abandoned", "removed",
+    "speeding", "spoof_detected", "liveness_confirmed",
+)
+#: the phase an event gets when none is given: a track's life is start / update / end, a
+#: zone visit is zone_enter (start) ... zone_exit (end); everything else is an instant
+DEFAULT_PHASES: dict[str, str] = {
+    TRACK_STARTED: "start", TRACK_LOST: "update", TRACK_RECOVERED: "update", TRACK_ENDED: "end",
+    "zone_enter": "start", "zone_exit": "end",
+}
 
 
 @dataclass(slots=True)

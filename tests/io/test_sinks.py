@@ -151,7 +151,8 @@ def test_event_log_round_trip_and_flush_per_frame(tmp_path):
                                        {"box": box, "n": np.int64(2), "bad": float("nan")})]))
     # flushed: readable before close
     record = json.loads(path.read_text().splitlines()[0])
-    assert record == {"kind": TRACK_LOST, "frame": 7, "timestamp": 0.28, "track_id": 3,
+    assert record == {"kind": TRACK_LOST, "phase": "update", "camera": "", "frame": 7,
+                      "timestamp": 0.28, "track_id": 3,
                       "data": {"box": [1.5, 2.0, 3.0, 4.0], "n": 2, "bad": None}}
     log.write_events([Event(TRACK_ENDED, 9, 0.36, 3)])
     log.close()

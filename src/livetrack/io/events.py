@@ -1,7 +1,7 @@
 """The JSON-lines event format: one JSON object per :class:`livetrack.types.Event`.
 
-Each line is ``{"kind": ..., "frame": ..., "timestamp": ..., "track_id": ...,
-"data": {...}}`` with ``frame`` the 0-based frame index of the event (as in
+Each line is ``{"kind": ..., "phase": ..., "camera": ..., "frame": ...,
+"timestamp": ..., "track_id": ..., "data": {...}}`` with ``frame`` the 0-based frame index of the event (as in
 :class:`livetrack.types.Frame`; MOTChallenge files count from 1) and ``data``
 the event's extra fields (numpy arrays become lists).  The format is JSON Lines
 (https://jsonlines.org).  This module converts and reads events; the writer is
@@ -47,9 +47,11 @@ def _clean(value: Any) -> Any:
 
 
 def event_to_dict(event: Event) -> dict[str, Any]:
-    """The JSON object of one event (``kind, frame, timestamp, track_id, data``)."""
+    """The JSON object of one event (``kind, phase, camera, frame, timestamp, track_id, data``)."""
     return {
         "kind": str(event.kind),
+        "phase": str(event.phase),
+        "camera": str(event.camera),
         "frame": int(event.frame),
         "timestamp": _clean(float(event.timestamp)),
         "track_id": int(event.track_id),
@@ -66,6 +68,8 @@ def event_from_dict(record: dict[str, Any]) -> Event:
         timestamp=float(ts) if ts is not None else float("nan"),
         track_id=int(record.get("track_id", -1)),
         data=dict(record.get("data") or {}),
+        phase=str(record.get("phase") or ""),
+        camera=str(record.get("camera") or ""),
     )
 
 

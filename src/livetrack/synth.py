@@ -138,6 +138,12 @@ class SceneConfig:
     reenter : bool
         Object 0 crosses the image, leaves it, stays out for a while, and re-enters with
         the same id (and appearance).
+    scenario : str
+        ``"random"`` (objects planned from the seed, as above) or the name of a scripted
+        scene of :mod:`livetrack.scenarios` (``"street"``): its actors replace the random
+        objects (``n_objects``, ``reenter`` and the pillar's hider do not apply) and
+        :attr:`SyntheticScene.scenario` answers the analytics ground truth.  Its geometry
+        is scaled to ``width`` x ``height``.
 
     Raises
     ------
@@ -165,6 +171,7 @@ class SceneConfig:
     illumination_ramp: int = 60
     shadow_strength: float = 0.6
     reenter: bool = False
+    scenario: str = "random"
 
     def __post_init__(self) -> None:
         def is_int(v: object) -> bool:
@@ -215,6 +222,13 @@ class SceneConfig:
         for ok, message in checks:
             if not ok:
                 raise ConfigError(f"SceneConfig.{message}")
+        if self.scenario != "random":
+            from livetrack.scenarios import get_scenario
+
+            try:
+                get_scenario(self.scenario)
+            except ConfigError as exc:
+                raise ConfigError(f"SceneConfig.scenario: {exc}") from None
         if self.cut_frame is not None and (
             not is_int(self.cut_frame) or not 0 < self.cut_frame < self.n_frames
         ):
@@ -526,7 +540,12 @@ class SyntheticScene:
             self._wave_phase = r_wave.uniform(0, 2 * np.pi, 2)
 
         # Objects.
-        plan = self._plan(r_obj)
+        self.scenario = None
+        if c.scenario != "random":
+            from livetrack.scenarios import get_scenario
+
+            self.scenario = get_scenario(c.scenario)
+        plan = self._plan(r_obj) if self.scenario is None else self._scripted_plan()
         self.objects = plan.specs
         self._cx, self._cy, self._active = plan.cx, plan.cy, plan.active
         depth = [
@@ -717,6 +736,26 @@ class SyntheticScene:
             phase = rng.uniform(0, 2 * np.pi)
             cy[k] += amp * np.sin(2 * np.pi * t / per + phase)
         return _Plan(specs, cx, cy, active)
+
+    def _scripted_plan(self) -> _Plan:
+        """The actors of :attr:`scenario` as objects: ground point = bottom centre."""
+        c, sc = self.config, self.scenario
+        assert sc is not None
+        sx, sy = c.width / sc.width, c.height / sc.height
+        size = min(sx, sy)
+        n = len(sc.actors)
+        cx = np.full((n, c.n_frames), np.nan)
+        cy = np.full((n, c.n_frames), np.nan)
+        specs = []
+        for k, actor in enumerate(sc.actors):
+            g = sc.ground_path(k, c.n_frames)
+            a, b = actor.a * size, actor.b * size
+            cx[k], cy[k] = g[:, 0] * sx, g[:, 1] * sy - b
+            step = np.hypot(*np.diff(g, axis=0).T)
+            speed = float(np.nanmax(step)) if np.isfinite(step).any() else 0.0
+            specs.append(ObjectSpec(k, actor.shape, float(a), float(b), actor.color, speed,
+                                    "scripted"))
+        return _Plan(specs, cx, cy, np.isfinite(cx))
 
     # ----------------------------------------------------------------- queries
 

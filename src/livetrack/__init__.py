@@ -57,6 +57,10 @@ _EXPORTS: dict[str, str] = {
     "BoxesCsvSink": "livetrack.io.sinks",
     "MaskFolderSink": "livetrack.io.sinks",
     "EventLog": "livetrack.io.sinks",
+    "StoreSink": "livetrack.store",
+    # the event store
+    "open_store": "livetrack.store",
+    "EventStore": "livetrack.store",
     # drawing
     "draw_detections": "livetrack.draw",
     "draw_tracks": "livetrack.draw",

@@ -14,7 +14,10 @@ whole lines at a time and flushed every frame (:mod:`livetrack.io.files`).
 :class:`BoxesCsvSink`        one target's ``boxes.csv`` (single-target jobs)
 :class:`MaskFolderSink`      one foreground-mask PNG per frame
 :class:`EventLog`            JSON-lines ``events.jsonl``
+:class:`StoreSink`           the event store (SQLite / PostgreSQL), :mod:`livetrack.store`
 =======================  ==========================================================
+
+``StoreSink`` is loaded on first access, so importing this package imports no SQLAlchemy.
 
 To add a sink, write a class with ``write(result)`` and ``close()`` (see
 ``CONTRIBUTING.md``) and pass an instance in ``Pipeline(..., sinks=[...])``.
@@ -22,6 +25,7 @@ To add a sink, write a class with ``write(result)`` and ``close()`` (see
 
 from __future__ import annotations
 
+from livetrack._lazy import lazy_exports
 from livetrack.io.sinks.base import Sink
 from livetrack.io.sinks.boxes import BOXES_HEADER, BoxesCsvSink
 from livetrack.io.sinks.events import EventLog
@@ -37,5 +41,11 @@ __all__ = [
     "MaskFolderSink",
     "MotTracksSink",
     "Sink",
+    "StoreSink",
     "VideoFile",
 ]
+
+#: names loaded on first access (their modules import SQLAlchemy)
+_LAZY = {"StoreSink": "livetrack.store.sink"}
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _LAZY)

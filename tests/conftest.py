@@ -36,3 +36,34 @@ def crops_a(shared_data: Path):
     if not folder.is_dir():
         pytest.skip(f"liveness crops not found under {folder}")
     return load_crops(folder)
+
+
+@pytest.fixture(scope="session")
+def postgres_server():
+    """A throwaway PostgreSQL server on 127.0.0.1 for the session, or skip with the reason.
+
+    Debian's ``postgresql`` package provides the binaries (``.ci/run`` installs it);
+    as root the server runs as an unprivileged user (see ``livetrack.store.throwaway``).
+    """
+    from livetrack.store.throwaway import ThrowawayPostgres, missing_reason
+
+    reason = missing_reason()
+    if reason is not None:
+        pytest.skip(reason)
+    server = ThrowawayPostgres(fast=True)
+    try:
+        yield server
+    finally:
+        server.close()
+
+
+_databases = iter(range(1, 1 << 30))
+
+
+@pytest.fixture
+def postgres_url(postgres_server) -> str:
+    """The URL of a fresh, empty database on the session's PostgreSQL server (dropped after)."""
+    name = f"test_{next(_databases)}"
+    url = postgres_server.create_database(name)
+    yield url
+    postgres_server.drop_database(name)

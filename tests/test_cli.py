@@ -82,7 +82,8 @@ def test_every_command_has_a_handler_in_apps():
                  ("detect",): ["s"], ("eval", "cdnet"): ["s"], ("eval", "sot"): ["s"],
                  ("eval", "mot"): words["gt"], ("liveness", "gather"): words["gather"],
                  ("liveness", "train"): words["train"], ("liveness", "eval"): words["eval"],
-                 ("liveness", "run"): words["run"]}.get(cmd.path, [])
+                 ("liveness", "run"): words["run"], ("events",): ["db"],
+                 ("counts",): ["db", "--by", "hour"]}.get(cmd.path, [])
         assert parser.parse_args([*cmd.path, *extra]).handler == cmd.handler
 
 

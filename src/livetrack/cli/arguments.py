@@ -19,6 +19,7 @@ from livetrack.detect.registry import FACE_DETECTOR_AUTO, FACE_DETECTOR_CHOICES
 from livetrack.liveness.registry import LIVENESS_MODELS
 from livetrack.motion.registry import DEFAULT_MODEL, MODELS
 from livetrack.registry import Registry
+from livetrack.store.times import BUCKETS
 from livetrack.track.registry import DEFAULT_TRACKER, TRACKERS
 from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER, SINGLE_TRACKERS
 
@@ -158,6 +159,50 @@ def add_track_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
     _detect_size_option(p, "the motion detector of --auto/--recover")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+# --------------------------------------------------------------------------- event store
+
+_DB_HELP = ("the event store: a SQLite file (or a job's output folder holding events.sqlite), "
+            "sqlite:///path, or postgresql://user@host:port/db")
+_TIME_HELP = "ISO 8601 (2026-12-17T08:00, UTC unless an offset is given) or epoch seconds"
+
+
+def _event_filters(p: argparse.ArgumentParser) -> None:
+    """The filters ``events`` and ``counts`` share."""
+    p.add_argument("db", metavar="DB", help=_DB_HELP)
+    p.add_argument("--camera", metavar="C", help="events of this camera only")
+    p.add_argument("--kind", metavar="K", help="events of this kind only (line_cross, zone_enter, ...)")
+    p.add_argument("--phase", choices=("start", "update", "end", "instant"),
+                   help="events of this phase only")
+    p.add_argument("--zone", metavar="Z", help="events of this zone only")
+    p.add_argument("--line", metavar="L", help="events of this line only")
+    p.add_argument("--class", dest="class_id", type=int, metavar="N",
+                   help="events of this class id only")
+    p.add_argument("--since", metavar="T", help=f"events at or after T: {_TIME_HELP}")
+    p.add_argument("--until", metavar="T", help=f"events before T: {_TIME_HELP}")
+
+
+def add_events_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack events``."""
+    _event_filters(p)
+    p.add_argument("--track", dest="track_id", type=int, metavar="ID",
+                   help="events of this track only")
+    p.add_argument("--limit", type=int, metavar="N", help="at most N events (the oldest)")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true",
+                     help="one JSON object per event (every column and the data dict)")
+    fmt.add_argument("--csv", action="store_true", help="CSV with a header line")
+
+
+def add_counts_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack counts``."""
+    _event_filters(p)
+    p.add_argument("--by", required=True, choices=tuple(BUCKETS),
+                   help="bucket width: 15min, hour or day (UTC)")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--csv", action="store_true", help="CSV with a header line")
+    fmt.add_argument("--json", action="store_true", help="one JSON object per bucket")
 
 
 # --------------------------------------------------------------------------- eval

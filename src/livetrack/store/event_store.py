@@ -45,6 +45,10 @@ from livetrack.types import Event
 class EventStore(Closeable):
     """Events in a SQLite file or a PostgreSQL database; made by :func:`open_store`.
 
+    One thread writes through one store (its buffer is not locked); a reader in
+    another thread or process opens its own (SQLite's WAL lets readers run beside
+    the writer and see committed rows only).
+
     Attributes
     ----------
     target : Target

@@ -189,9 +189,13 @@ def check_sqlite_file(target: Target, *, create: bool) -> None:
 def make_engine(target: Target, *, busy_timeout_s: float = BUSY_TIMEOUT_S) -> Engine:
     """The engine of ``target``, configured for the store (see the module notes)."""
     if target.backend == "postgresql":
+        # use_insertmanyvalues=False: an INSERT of many rows goes to psycopg's own
+        # executemany (one prepared statement, pipelined), which counts the rows added and
+        # is faster here than one huge multi-row VALUES statement per batch
         return create_engine(
             target.url,
             pool_pre_ping=True,
+            use_insertmanyvalues=False,
             connect_args={"connect_timeout": CONNECT_TIMEOUT_S, "application_name": "livetrack"},
         )
     engine = create_engine(target.url, connect_args={"timeout": busy_timeout_s})

@@ -36,7 +36,7 @@ from livetrack.store.backend import (
     parse_target,
     store_error,
 )
-from livetrack.store.rows import Bucket, StoredEvent, event_row
+from livetrack.store.rows import ROW_COLUMNS, Bucket, StoredEvent, event_row
 from livetrack.store.schema import NATURAL_KEY, bucket_start, ensure_schema, events, read_meta
 from livetrack.store.times import bucket_width
 from livetrack.types import Event
@@ -72,15 +72,9 @@ class EventStore(Closeable):
         self.stored = 0
         self._pending: list[dict[str, Any]] = []
         self._closed = False
-        if self.backend == "postgresql":
-            # psycopg reports no row count for an executemany; RETURNING names the rows added
-            # (a duplicate returns none), and SQLAlchemy batches it into multi-row VALUES
-            self._insert = (pg_dialect.insert(events)
-                            .on_conflict_do_nothing(index_elements=NATURAL_KEY)
-                            .returning(events.c.id))
-        else:  # sqlite3's executemany counts the rows it added
-            self._insert = (sqlite_dialect.insert(events)
-                            .on_conflict_do_nothing(index_elements=NATURAL_KEY))
+        dialect = pg_dialect if self.backend == "postgresql" else sqlite_dialect
+        self._insert = dialect.insert(events).on_conflict_do_nothing(index_elements=NATURAL_KEY)
+        self._sql, self._params = _driver_insert(self._insert, engine, ROW_COLUMNS)
 
     def __repr__(self) -> str:
         return f"EventStore({self.target.label!r}, pending={len(self._pending)})"
@@ -149,8 +143,8 @@ class EventStore(Closeable):
         try:
             with self.engine.connect().execution_options(livetrack_write=True) as conn:
                 with conn.begin():
-                    result = conn.execute(self._insert, rows)
-                    added = len(result.all()) if result.returns_rows else int(result.rowcount)
+                    result = conn.exec_driver_sql(self._sql, self._params(rows))
+                    added = int(result.rowcount)
         except DB_ERRORS as exc:
             raise store_error(self.target, exc, f"write {len(rows)} events") from None
         self._pending = []
@@ -290,6 +284,53 @@ class EventStore(Closeable):
         finally:
             self._closed = True
             self.engine.dispose()
+
+
+def _driver_insert(insert: Any, engine: Engine, columns: Sequence[str]) -> tuple[str, Any]:
+    """The dialect's ``INSERT ... ON CONFLICT DO NOTHING`` as driver SQL, and a row converter.
+
+    The statement is compiled once by SQLAlchemy for the engine's dialect; each flush
+    hands the rows to the driver's ``executemany`` (sqlite3's, or psycopg's pipelined
+    one) after the types' own bind processing, which skips SQLAlchemy's per-row
+    parameter handling (the larger part of a flush's Python time).  Both drivers then
+    count the rows added.
+    """
+    dialect = engine.dialect
+    compiled = insert.compile(dialect=dialect, column_keys=list(columns), for_executemany=True)
+    if compiled.positional:
+        names = list(compiled.positiontup)
+    else:
+        names = list(compiled.binds)
+    procs = []
+    for i, name in enumerate(names):
+        bind_type = compiled.binds[name].type
+        proc = bind_type.dialect_impl(dialect).bind_processor(dialect)
+        if proc is not None:
+            procs.append((i, name, proc))
+    from operator import itemgetter
+
+    pick = itemgetter(*names)
+
+    if compiled.positional:
+        def convert(rows: list[dict[str, Any]]) -> list[Any]:
+            out = []
+            for r in rows:
+                values = list(pick(r))
+                for i, _, proc in procs:
+                    values[i] = proc(values[i])
+                out.append(tuple(values))
+            return out
+    else:
+        def convert(rows: list[dict[str, Any]]) -> list[Any]:
+            out = []
+            for r in rows:
+                values = dict(zip(names, pick(r), strict=True))
+                for _, name, proc in procs:
+                    values[name] = proc(values[name])
+                out.append(values)
+            return out
+
+    return str(compiled), convert
 
 
 def open_store(target: str | Path, *, create: bool = True,

@@ -14,14 +14,18 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import asdict, dataclass, field
+from enum import Enum
+from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from livetrack.io.events import event_to_dict
 from livetrack.types import Event
 
-
-def _text(value: Any) -> str:
-    return "" if value is None else str(value)
+#: the columns :func:`event_row` fills (every ``events`` column but ``id``)
+ROW_COLUMNS = ("camera", "kind", "phase", "track_id", "class_id", "frame", "video_ts", "time",
+               "zone", "line", "direction", "score", "x1", "y1", "x2", "y2", "snapshot", "data")
 
 
 def _number(value: Any) -> float | None:
@@ -39,13 +43,37 @@ def _integer(value: Any) -> int | None:
     return int(x) if x is not None and x == int(x) else None
 
 
+def _json_default(value: Any) -> Any:
+    """What :func:`json.dumps` cannot write itself: numpy values, paths, enums, sets."""
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, set | frozenset):
+        return list(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def _data_json(event: Event) -> str:
+    """``event.data`` as compact JSON text, as the JSON-lines format writes it."""
+    try:  # the common case in one C call: plain values, numpy through the default hook
+        return json.dumps(event.data, allow_nan=False, separators=(",", ":"),
+                          default=_json_default)
+    except (TypeError, ValueError):  # non-finite floats (-> null), odd keys: the full cleaning
+        data = event_to_dict(event)["data"]
+        return json.dumps(data, allow_nan=False, separators=(",", ":"))
+
+
 def event_row(event: Event, time: float, camera: str = "") -> dict[str, Any]:
     """The ``events`` row of ``event`` happening at ``time`` (UTC epoch seconds).
 
     Parameters
     ----------
     event : Event
-        The event; its ``data`` must be JSON-serialisable (numpy values are fine).
+        The event; its ``data`` must be JSON-serialisable (numpy values are fine;
+        non-finite floats become ``null``).
     time : float
         When it happened, UTC epoch seconds.
     camera : str
@@ -62,34 +90,38 @@ def event_row(event: Event, time: float, camera: str = "") -> dict[str, Any]:
     >>> row["line"], row["zone"], (row["x1"], row["y2"]), row["data"]
     ('gate', '', (1.0, 4.0), '{"line":"gate","box":[1,2,3,4]}')
     """
-    record = event_to_dict(event)
-    data = record["data"]
-    box = data.get("box")
-    corners: list[float | None] = [None] * 4
-    if isinstance(box, list) and len(box) == 4:
-        values = [_number(v) for v in box]
-        if all(v is not None for v in values):
-            corners = values
-    snapshot = data.get("snapshot")
+    data = event.data
+    get = data.get
+    box = get("box")
+    x1 = y1 = x2 = y2 = None
+    if box is not None and not isinstance(box, str | bytes | dict):
+        try:
+            corners = [_number(v) for v in box]
+        except TypeError:  # not a sequence
+            corners = []
+        if len(corners) == 4 and None not in corners:
+            x1, y1, x2, y2 = corners
+    zone, line, direction, snapshot = get("zone"), get("line"), get("direction"), get("snapshot")
+    ts = float(event.timestamp)
     return {
-        "camera": record["camera"] or _text(camera),
-        "kind": record["kind"],
-        "phase": record["phase"],
-        "track_id": record["track_id"],
-        "class_id": _integer(data.get("class_id")),
-        "frame": record["frame"],
-        "video_ts": record["timestamp"],
+        "camera": str(event.camera) or str(camera),
+        "kind": str(event.kind),
+        "phase": str(event.phase),
+        "track_id": int(event.track_id),
+        "class_id": _integer(get("class_id")),
+        "frame": int(event.frame),
+        "video_ts": ts if math.isfinite(ts) else None,
         "time": float(time),
-        "zone": _text(data.get("zone")),
-        "line": _text(data.get("line")),
-        "direction": _text(data.get("direction")),
-        "score": _number(data.get("score")),
-        "x1": corners[0],
-        "y1": corners[1],
-        "x2": corners[2],
-        "y2": corners[3],
+        "zone": "" if zone is None else str(zone),
+        "line": "" if line is None else str(line),
+        "direction": "" if direction is None else str(direction),
+        "score": _number(get("score")),
+        "x1": x1,
+        "y1": y1,
+        "x2": x2,
+        "y2": y2,
         "snapshot": None if snapshot is None else str(snapshot),
-        "data": json.dumps(data, allow_nan=False, separators=(",", ":")),
+        "data": _data_json(event),
     }
 
 
@@ -217,4 +249,4 @@ class Bucket:
         return asdict(self)
 
 
-__all__ = ["Bucket", "StoredEvent", "event_row"]
+__all__ = ["ROW_COLUMNS", "Bucket", "StoredEvent", "event_row"]

@@ -147,6 +147,8 @@ def test_add_takes_one_time_or_one_per_event_and_default_camera(store_target):
         store.add([Event("d", 4)])  # the wall clock now
         with pytest.raises(ValueError, match="2 events but 1 times"):
             store.add([Event("e", 5), Event("f", 6)], times=[T0])
+        with pytest.raises(TypeError):  # a bad event adds none of its batch
+            store.add([Event("g", 7), Event("h", 8, data={"x": object()})], times=T0)
         assert store.pending == 4
         store.flush()
         rows = store.events()

@@ -11,7 +11,8 @@ and turn the database errors that reach a user into one-line livetrack errors.
   ``BEGIN`` / ``BEGIN IMMEDIATE`` so that transactions mean what they say (the
   pysqlite recipe of the SQLAlchemy documentation).
 - PostgreSQL: psycopg 3 (``postgresql+psycopg``), a connection pool with
-  pre-ping, a connect timeout, ``application_name=livetrack``.
+  pre-ping, a connect timeout, ``application_name=livetrack``, and many-row
+  inserts through psycopg's own pipelined ``executemany``.
 
 Error messages name the target with any password masked.  This module
 implements no paper.

@@ -125,7 +125,8 @@ class EventStore(Closeable):
             stamps = list(times)
             if len(stamps) != len(batch):
                 raise ValueError(f"EventStore.add: {len(batch)} events but {len(stamps)} times")
-        self._pending.extend(event_row(e, t, camera) for e, t in zip(batch, stamps, strict=True))
+        rows = [event_row(e, t, camera) for e, t in zip(batch, stamps, strict=True)]
+        self._pending.extend(rows)  # all or nothing: a bad event adds none of the batch
 
     def flush(self) -> int:
         """Write the buffered events in one transaction; return how many rows were new.

@@ -205,6 +205,17 @@ def add_counts_arguments(p: argparse.ArgumentParser) -> None:
     fmt.add_argument("--json", action="store_true", help="one JSON object per bucket")
 
 
+def add_report_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack report``."""
+    p.add_argument("db", metavar="DB", help=_DB_HELP)
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the PNGs and index.html")
+    p.add_argument("--by", default="hour", choices=tuple(BUCKETS),
+                   help="bucket width of the count plots (default: hour)")
+    p.add_argument("--camera", metavar="C", help="one camera only")
+    p.add_argument("--since", metavar="T", help=f"events at or after T: {_TIME_HELP}")
+    p.add_argument("--until", metavar="T", help=f"events before T: {_TIME_HELP}")
+
+
 # --------------------------------------------------------------------------- eval
 
 

@@ -75,6 +75,8 @@ COMMANDS: tuple[Command, ...] = (
             a.add_events_arguments, f"{_A}.events:events_command"),
     Command(("counts",), "count an event store's events per 15 minutes, hour or day",
             a.add_counts_arguments, f"{_A}.events:counts_command"),
+    Command(("report",), "plots of an event store (counts, heatmap, dwell, speed) and an index "
+            "page", a.add_report_arguments, f"{_A}.report:command"),
     Command(("eval", "cdnet"), "CDnet 2014 pixel-level evaluation of a background model",
             a.add_eval_cdnet_arguments, f"{_A}.eval_cdnet:command"),
     Command(("eval", "mot"), "MOTChallenge evaluation (HOTA, MOTA, IDF1, ...) through TrackEval",

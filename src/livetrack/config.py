@@ -207,6 +207,7 @@ class CameraConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     analytics: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     where: str = ""
+    file: str = ""
 
 
 @dataclass(frozen=True)
@@ -246,6 +247,7 @@ ANALYTICS_SECTIONS: dict[str, bool] = {
     "zone": True, "line": True, "calibration": False, "stationary": False,
     "abandoned": False, "heatmap": False, "snapshots": False,
 }
+# calibration takes a [camera.calibration.speed] table of SpeedConfig options (and limits)
 _CAMERA_KEYS = ("id", "source", "detect_size", "fps", "detector", "tracker",
                 *ANALYTICS_SECTIONS)
 
@@ -287,7 +289,7 @@ def _camera(t: _Table, index: int) -> CameraConfig:
         tables = t.tables(key) if many else [t.table(key)]
         analytics[key] = [{"__where__": x.where, **x.data} for x in tables if x is not None]
     return CameraConfig(str(cid), str(source), detect_size, fps, detector, tracker, analytics,
-                        t.where)
+                        t.where, t.source)
 
 
 def parse_config(data: dict[str, Any], source: str = "<config>") -> Deployment:

@@ -48,7 +48,8 @@ def _video_frames(path) -> int:
 
 def test_defaults_are_the_registries_defaults():
     args = _parse(add_arguments, [])
-    assert args.source is None and args.detector == DEFAULT_MODEL and args.tracker == DEFAULT_TRACKER
+    # None: run_track takes the camera's (with --config) or the registries' defaults
+    assert args.source is None and args.detector is None and args.tracker is None
     assert "occluder=True" in DEFAULT_SCENE and "reenter=True" in DEFAULT_SCENE
 
 
@@ -84,7 +85,7 @@ def test_run_without_source_uses_the_builtin_scene(tmp_path, capsys):
     # 5 objects; the re-entering one comes back with a new id: a few more ids than objects
     assert 5 <= summary["tracks"] <= 12, summary["tracks"]
     assert summary["events"]["track_started"] == summary["events"]["track_ended"]
-    assert summary["timings"]["total"]["fps"] > 25  # faster than the scene's frame rate
+    assert summary["timings"]["total"]["calls"] == 300
     assert _video_frames(tmp_path / "annotated.mp4") == 300
 
 

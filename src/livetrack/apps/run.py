@@ -32,6 +32,7 @@ from typing import Any
 from livetrack.apps.job import frame_total, run_job
 from livetrack.detect.motion import MotionDetector
 from livetrack.detect.scaled import parse_detect_size
+from livetrack.draw import CaptionAnnotator, DetectionAnnotator, TrackAnnotator
 from livetrack.errors import ConfigError, LivetrackError
 from livetrack.io.files import ensure_dir
 from livetrack.io.sinks import AnnotatedVideoSink, EventLog, MotTracksSink
@@ -174,6 +175,9 @@ class RunSummary:
     outputs: dict[str, str]
     params: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
     detect_size: Any = None
+    camera: str = ""
+    db: str | None = None
+    out: str = ""
     stopped: bool = False
     error: str | None = None
     interrupted: bool = False
@@ -187,34 +191,40 @@ class RunSummary:
 
 def run_track(
     source: str | int | None = None,
-    detector: str = DEFAULT_MODEL,
+    detector: str | None = None,
     tracker: str | None = None,
-    out_dir: str | Path = DEFAULT_OUT,
+    out_dir: str | Path | None = None,
     *,
     params: dict[str, Any] | None = None,
     max_frames: int | None = None,
     progress: bool = True,
     video: bool = True,
     detect_size: tuple[int, int] | int | None = None,
+    config: str | Path | Any = None,
+    camera: str | None = None,
+    db: str | None = None,
+    store: bool = True,
     on_frame: Callable[[FrameResult], None] | None = None,
 ) -> RunSummary:
-    """Detect and track moving objects in ``source``; write the four outputs into ``out_dir``.
+    """Detect and track moving objects in ``source``; write the outputs into ``out_dir``.
 
     Parameters
     ----------
     source : str, int or None
         Any spec :func:`livetrack.io.sources.open_source` accepts; ``None`` runs
-        on :data:`DEFAULT_SCENE`.
-    detector : str
-        Background model name (``livetrack methods``).
+        the camera's source of ``config``, or :data:`DEFAULT_SCENE` without one.
+    detector : str, optional
+        Background model name (``livetrack methods``); default the camera's in
+        ``config``, else :data:`~livetrack.motion.registry.DEFAULT_MODEL`.
     tracker : str, optional
-        Tracker name in :data:`livetrack.track.registry.TRACKERS` (default
-        ``DEFAULT_TRACKER``).
-    out_dir : str or Path
-        Output folder (created).
+        Tracker name in :data:`livetrack.track.registry.TRACKERS`; default the
+        camera's, else ``DEFAULT_TRACKER``.
+    out_dir : str or Path, optional
+        Output folder (created); default ``<output.folder>/<camera id>`` with a
+        ``config``, else :data:`DEFAULT_OUT`.
     params : dict, optional
-        Stage parameters, routed by :func:`split_params`.  The tracker starts from
-        :data:`MOTION_TRACKER_PARAMS`.
+        Stage parameters, routed by :func:`split_params`, on top of the camera's.
+        The tracker starts from :data:`MOTION_TRACKER_PARAMS`.
     max_frames : int, optional
         Stop after this many frames.
     progress : bool
@@ -223,7 +233,17 @@ def run_track(
         Write ``annotated.mp4``.
     detect_size : (int, int) or int, optional
         Run the detector at this working resolution (or height); tracks and
-        outputs stay in full-resolution pixels.
+        outputs stay in full-resolution pixels.  Default the camera's.
+    config : str, Path or Deployment, optional
+        A deployment file (:mod:`livetrack.config`): the camera's pipeline,
+        zones, lines, calibration and other analytics.
+    camera : str, optional
+        Which camera of ``config`` (default the first).
+    db : str, optional
+        The event store: a SQLite path or a ``postgresql://`` URL; default the
+        deployment's ``output.db``, else ``events.sqlite`` in ``out_dir``.
+    store : bool
+        Write the events to the store too (besides ``events.jsonl``).
     on_frame : callable, optional
         Called with each :class:`livetrack.types.FrameResult`.
 
@@ -235,40 +255,84 @@ def run_track(
     Raises
     ------
     LivetrackError
-        On a bad source, name, parameter or output folder.  ``summary.json`` and
-        every output written before a mid-run error stay valid.
+        On a bad source, name, parameter, deployment file, store or output
+        folder.  ``summary.json`` and every output written before a mid-run
+        error stay valid; the store keeps every committed event.
     """
+    from livetrack.config import Deployment, load_config
+
+    cam = None
+    if config is not None:
+        deployment = config if isinstance(config, Deployment) else load_config(config)
+        cam = deployment.camera(camera) if camera else deployment.cameras[0]
+    elif camera is not None:
+        raise ConfigError("--camera needs --config; name a camera of a deployment file")
     trackers, default_tracker = _trackers()
-    tracker = tracker or default_tracker
+    detector = detector or (cam.detector.method if cam else DEFAULT_MODEL)
+    tracker = tracker or (cam.tracker.name if cam else default_tracker)
     trackers.entry(tracker)  # unknown name: one line listing the choices
     MODELS.entry(detector)
     if max_frames is not None and max_frames < 0:
         raise ConfigError(f"--max-frames {max_frames}: must be >= 0")
-    detect_size = parse_detect_size(detect_size)
-    det_params, trk_params, blob_params = split_params(params or {}, detector, tracker)
+    detect_size = parse_detect_size(detect_size if detect_size is not None else
+                                    (cam.detect_size if cam else None))
+    merged: dict[str, Any] = {}
+    if cam is not None:
+        d = cam.detector
+        merged.update({f"detector.{k}": v for k, v in d.params.items()})
+        merged.update({f"detector.{k}": v for k, v in (("shadows", d.shadows),
+                       ("illumination", d.illumination), ("scene_cut", d.scene_cut)) if v})
+        merged.update({f"blobs.{k}": v for k, v in d.blobs.items()})
+        merged.update({f"tracker.{k}": v for k, v in cam.tracker.params.items()})
+    merged.update(params or {})
+    det_params, trk_params, blob_params = split_params(merged, detector, tracker)
     det = build_detector(detector, blob_params, **det_params)
     trk = build_tracker(tracker, motion=True, **trk_params)
+    if out_dir is None:
+        out_dir = (Path(deployment.output.folder) / cam.id) if cam else DEFAULT_OUT
     out = ensure_dir(out_dir)
-    spec = DEFAULT_SCENE if source is None else source
+    spec = source if source is not None else (cam.source if cam else DEFAULT_SCENE)
+    camera_id = cam.id if cam else ""
+    if db is None and store:
+        db = (deployment.output.db_target(Path(deployment.output.folder)) if cam
+              else str(out / "events.sqlite"))
+    stages = None
+    if cam is not None:
+        from livetrack.apps.site import build_stages
+
+        stages = build_stages(cam, out)
     paths = {"tracks": out / "tracks.txt", "events": out / "events.jsonl"}
     if video:
         paths["video"] = out / "annotated.mp4"
-    meta = {"source": str(spec), "detector": detector, "tracker": tracker,
+    meta = {"source": str(spec), "camera": camera_id, "detector": detector, "tracker": tracker,
             "params": {"detector": det_params, "tracker": trk_params, "blobs": blob_params},
-            "detect_size": detect_size}
-    with open_source(spec) as src:
+            "detect_size": detect_size, "db": None, "out": str(out)}
+    with open_source(spec, fps=cam.fps if cam else None) as src:
         sinks: list[Any] = []
         try:
             sinks.append(MotTracksSink(paths["tracks"]))
             sinks.append(EventLog(paths["events"]))
+            if db is not None:
+                from livetrack.store import StoreSink
+
+                sink = StoreSink(db, camera=camera_id, live=bool(getattr(src, "is_live", False)))
+                meta["db"] = sink.store.label
+                sinks.append(sink)
             if video:
-                sinks.append(AnnotatedVideoSink(paths["video"], src.fps,
-                                                caption=f"{detector} + {tracker}"))
+                layers: list[Any] = [DetectionAnnotator()]
+                layers += stages.annotators if stages else []
+                layers += [TrackAnnotator(), CaptionAnnotator(f"{detector} + {tracker}")]
+                sinks.append(AnnotatedVideoSink(paths["video"], src.fps, annotators=layers))
+            if stages is not None:
+                from livetrack.apps.site import CameraAssets
+
+                sinks.append(CameraAssets(out, stages.heatmap))
         except BaseException:
             for s in sinks:
                 s.close()
             raise
-        pipe = Pipeline(src, det, trk, sinks=sinks, detect_size=detect_size)
+        pipe = Pipeline(src, det, trk, stages.analytics if stages else (), sinks,
+                        detect_size=detect_size, camera=camera_id)
         summary = run_job(pipe, summary_path=out / "summary.json", meta=meta, outputs=paths,
                           desc=f"run {detector}+{tracker}", total=frame_total(src, max_frames),
                           max_frames=max_frames, progress=progress, on_frame=on_frame)
@@ -289,6 +353,10 @@ def command(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         video=not getattr(args, "no_video", False),
         detect_size=getattr(args, "detect_size", None),
+        config=getattr(args, "config", None),
+        camera=getattr(args, "camera", None),
+        db=getattr(args, "db", None),
+        store=not getattr(args, "no_db", False),
     )
     counts = ", ".join(f"{k.removeprefix('track_')} {v}" for k, v in s.events.items()) or "none"
     print(f"{s.frames} frames, {s.detections} detections, {s.tracks} tracks, {s.fps:.0f} fps "
@@ -296,7 +364,9 @@ def command(args: argparse.Namespace) -> int:
     for key in ("video", "tracks", "events"):
         if key in s.outputs:
             print(f"{key + ':':<8} {s.outputs[key]}")
-    print(f"summary: {Path(args.out) / 'summary.json'}")
+    if s.db:
+        print(f"{'db:':<8} {s.db}")
+    print(f"summary: {Path(s.out) / 'summary.json'}")
     if s.error:
         print(f"livetrack: warning: {s.error}", file=sys.stderr)
     return 0

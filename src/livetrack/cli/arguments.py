@@ -109,10 +109,22 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack run``."""
     p.add_argument("source", nargs="?", default=None,
                    help="video file, image folder or glob, camera index, rtsp/http URL or "
-                        "'synth:...' (default: the built-in synthetic scene)")
-    p.add_argument("--detector", default=DEFAULT_MODEL, help=_model_help())
-    p.add_argument("--tracker", default=DEFAULT_TRACKER, help=_tracker_help())
-    p.add_argument("--out", default=RUN_OUT, help=f"output folder (default: ./{RUN_OUT})")
+                        "'synth:...' (default: the camera's source in --config, else the "
+                        "built-in synthetic scene)")
+    p.add_argument("--config", metavar="TOML",
+                   help="deployment file: the camera's pipeline, zones, lines, calibration and "
+                        "analytics (example: src/livetrack/data/site_example.toml)")
+    p.add_argument("--camera", metavar="ID", help="which camera of --config (default: the first)")
+    p.add_argument("--detector", default=None,
+                   help=_model_help() + "; with --config, the camera's")
+    p.add_argument("--tracker", default=None, help=_tracker_help() + "; with --config, the camera's")
+    p.add_argument("--out", default=None,
+                   help=f"output folder (default: ./{RUN_OUT}, or <output.folder>/<camera> "
+                        "with --config)")
+    p.add_argument("--db", metavar="URL",
+                   help="event store: a SQLite file or postgresql://user@host/db (default: "
+                        "events.sqlite in the output folder, or the deployment's output.db)")
+    p.add_argument("--no-db", action="store_true", help="do not write the event store")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="stage parameter, optionally prefixed detector. / tracker. / blobs. "

@@ -1,0 +1,333 @@
+"""Line crossing counts: confirmed tracks that cross a directed segment, per direction and class.
+
+One job: the :class:`LineAnalytics` pipeline step, configured by one validated
+:class:`Line` per counting line.  Each frame the side of every confirmed track's anchor
+relative to every line is one vectorised cross product over tracks x lines; the
+crossing state machine runs on arrays indexed by a track-slot map, and Python runs
+only for the crossings that are confirmed.  This is the virtual "tripwire" or counting
+line of traffic and people counting (e.g. Barandiaran et al., "Real-time people
+counting using multiple lines", WIAMIS 2008), with a persistence rule on both sides
+against jitter; no single paper is implemented.
+
+Semantics, per track and line:
+
+- **Sides.** A line is the directed segment A -> B; sides are taken *as seen in the image*
+  (y down): walking from A to B on the screen, *left* is on your left hand (for a
+  horizontal line drawn left to right, left is above it).  A track is on a side in a frame
+  only when all of the line's anchor points are strictly on it; a frame with the anchors
+  on the line or split across it is neutral (it neither counts nor breaks a run).
+- **Directions.** ``directions[0]`` (default ``"a_to_b"``) is a crossing from the left to the
+  right, ``directions[1]`` (default ``"b_to_a"``) from the right to the left.
+- **Crossing.** A track first settles on a side after ``min_frames`` consecutive frames on
+  it; it crosses when it then spends ``min_frames`` consecutive frames on the other side.
+  A track that flickers across the line for fewer frames counts nothing; one that
+  crosses and comes back counts twice (once with ``once_per_track``).  The crossing counts
+  only if the path of the anchor (the mean of the line's anchor points) from its last
+  position on the old side to its first position of the run on the new side cuts the
+  segment itself, not its infinite extension; a pass beyond an end still moves the track
+  to the new side (so a later return through the segment counts).
+- **Which tracks.** Only ``TRACKING`` tracks count and move the state (``LOCKING`` ids are
+  unconfirmed; a coasting ``RECOVERY`` box is a prediction, and its frames are skipped:
+  a crossing made while occluded is counted, from the last seen and the first re-seen
+  positions, when the track is seen again).
+
+``line_cross`` (instant) is emitted on the frame the crossing is confirmed (the
+``min_frames``-th on the new side), data ``line``, ``direction``, ``class_id``, ``score``
+and ``box``.  Running counts are in :attr:`LineAnalytics.counts` and, per frame, in
+``result.extras["lines"]``: line -> direction -> ``{"total": n, "by_class": {class_id: n}}``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics.geometry import (
+    ANCHORS,
+    AnchorSet,
+    check_line,
+    resolve_points,
+    segment_intersection,
+)
+from livetrack.errors import ConfigError
+from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
+
+__all__ = ["Line", "LineAnalytics"]
+
+_TRACKING = STATE_CODES.index(TrackState.TRACKING)
+_CONF, _RUN_SIDE, _RUN_LEN, _COUNTED = range(4)  # packed int state per (slot, line)
+# packed float state: last position on the settled side (x, y), first position of the run (x, y)
+
+
+@dataclass(frozen=True)
+class Line:
+    """One counting line of :class:`LineAnalytics`, validated at construction.
+
+    Parameters
+    ----------
+    name : str
+        Unique name (the ``line`` of its events).
+    a, b : (x, y)
+        End points A and B of the directed segment (distinct).
+    units : str
+        ``"pixels"`` or ``"fractions"`` (0-1 of the frame width and height).
+    anchor : str
+        The box point(s) tested (:data:`~livetrack.analytics.geometry.ANCHORS`); with
+        ``"all_corners"`` the whole box must have passed the line.
+    min_frames : int
+        Consecutive frames on a side needed to settle there, before and after a crossing.
+    directions : (str, str)
+        Names of a left-to-right crossing and of a right-to-left one (sides as seen in the
+        image walking from A to B).
+    once_per_track : bool
+        Count at most one crossing per track (the first).
+    classes : sequence of int or None
+        Only tracks of these classes are counted; ``None``: every class.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the line and the problem (a zero-length line, a bad point, ...).
+
+    Examples
+    --------
+    >>> gate = Line("gate", (0, 0.5), (1, 0.5), units="fractions", directions=("in", "out"))
+    >>> gate.pixels((640, 480)).tolist()
+    [[0.0, 240.0], [640.0, 240.0]]
+    """
+
+    name: str
+    a: Sequence[float]
+    b: Sequence[float]
+    units: str = "pixels"
+    anchor: str = "bottom_center"
+    min_frames: int = 3
+    directions: tuple[str, str] = ("a_to_b", "b_to_a")
+    once_per_track: bool = False
+    classes: Sequence[int] | None = None
+
+    def __post_init__(self) -> None:
+        name = self.name
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(f"line name {name!r} must be a non-empty string")
+        a, b = check_line(self.a, self.b, name, self.units)
+        object.__setattr__(self, "a", (float(a[0]), float(a[1])))
+        object.__setattr__(self, "b", (float(b[0]), float(b[1])))
+        if self.anchor not in ANCHORS:
+            raise ConfigError(f"line {name!r}: anchor {self.anchor!r} is not one of: {', '.join(ANCHORS)}")
+        m = self.min_frames
+        if isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 1:
+            raise ConfigError(f"line {name!r}: min_frames={m!r} must be an integer >= 1")
+        d = self.directions
+        if (
+            not isinstance(d, Sequence) or isinstance(d, str) or len(d) != 2
+            or not all(isinstance(x, str) and x.strip() for x in d) or d[0] == d[1]
+        ):
+            raise ConfigError(
+                f"line {name!r}: directions={d!r} must be two different names, "
+                "e.g. ('in', 'out')"
+            )
+        object.__setattr__(self, "directions", (d[0], d[1]))
+        if not isinstance(self.once_per_track, bool):
+            raise ConfigError(f"line {name!r}: once_per_track={self.once_per_track!r} must be true or false")
+        if self.classes is not None:
+            try:
+                classes = tuple(int(c) for c in self.classes)
+            except (TypeError, ValueError):
+                raise ConfigError(f"line {name!r}: classes={self.classes!r} must be a list of class ids") from None
+            if not classes:
+                raise ConfigError(f"line {name!r}: classes is empty; give class ids or None for all")
+            object.__setattr__(self, "classes", classes)
+
+    def pixels(self, frame_size: tuple[int, int]) -> np.ndarray:
+        """``(2, 2)`` float64 end points A, B in pixels for frames of ``(width, height)``."""
+        return resolve_points(np.array([self.a, self.b], np.float64), self.units, frame_size)
+
+
+class LineAnalytics:
+    """Pipeline step: ``line_cross`` events and running counts over several lines.
+
+    Parameters
+    ----------
+    lines : sequence of Line
+        The counting lines (unique names).
+
+    Attributes
+    ----------
+    counts : dict
+        Line name -> direction name -> ``{class_id: crossings}``.
+
+    Raises
+    ------
+    ConfigError
+        When ``lines`` is empty, holds something else than :class:`Line`, or repeats a name.
+
+    Examples
+    --------
+    >>> from livetrack.types import Detections, Frame, FrameResult, Tracks
+    >>> step = LineAnalytics([Line("gate", (0, 50), (100, 50), min_frames=1)])
+    >>> img = np.zeros((100, 100), np.uint8)
+    >>> out = []
+    >>> for i, y in enumerate([30, 40, 60]):  # the box bottom moves down across y = 50
+    ...     res = FrameResult(Frame(img, i, i / 25), Detections.empty(),
+    ...                       Tracks(np.array([[40, y - 10, 50, y]]), id=[1]))
+    ...     out += step.update(res)
+    >>> [(e.kind, e.frame, e.data["direction"]) for e in out], step.total("gate")
+    ([('line_cross', 2, 'a_to_b')], 1)
+    """
+
+    def __init__(self, lines: Sequence[Line]) -> None:
+        lines = tuple(lines)
+        if not lines:
+            raise ConfigError("LineAnalytics needs at least one Line")
+        names: set[str] = set()
+        for ln in lines:
+            if not isinstance(ln, Line):
+                raise ConfigError(f"LineAnalytics: {ln!r} is not a Line; build it with Line(name, a, b)")
+            if ln.name in names:
+                raise ConfigError(f"LineAnalytics: line name {ln.name!r} is used twice; give each line its own name")
+            names.add(ln.name)
+        self.lines = lines
+        self.names = tuple(ln.name for ln in lines)
+        nl = len(lines)
+        self._anchors = AnchorSet([ln.anchor for ln in lines])
+        self._min_frames = np.array([ln.min_frames for ln in lines], np.int32)
+        self._relative = any(ln.units == "fractions" for ln in lines)
+        self._size: tuple[int, int] | None = None
+        self._ends = np.zeros((nl, 2, 2))
+        if not self._relative:
+            self._set_ends((1, 1))
+        self.state = SlotState({
+            "ints": ((nl, 4), np.int32, 0),
+            "floats": ((nl, 4), np.float64, 0.0),
+        })
+        self.counts: dict[str, dict[str, dict[int, int]]] = {
+            ln.name: {d: {} for d in ln.directions} for ln in lines
+        }
+        self._snapshot: dict[str, Any] = {}
+        self._dirty = True
+
+    def _set_ends(self, frame_size: tuple[int, int]) -> None:
+        self._ends = np.stack([ln.pixels(frame_size) for ln in self.lines])
+        self._a = self._ends[:, 0]
+        self._d = self._ends[:, 1] - self._ends[:, 0]
+
+    def total(self, line: str, direction: str | None = None) -> int:
+        """Crossings of ``line`` so far, in ``direction`` or in both."""
+        per = self.counts[line]
+        return sum(sum(per[d].values()) for d in per if direction is None or d == direction)
+
+    # ------------------------------------------------------------------ per frame
+    def update(self, result: FrameResult) -> list[Event]:
+        """Advance every confirmed track's crossing state; the ``line_cross`` events.
+
+        Parameters
+        ----------
+        result : FrameResult
+            The frame's result (its ``tracks``; ``track_ended`` events free their state).
+
+        Returns
+        -------
+        list of Event
+            One ``line_cross`` per confirmed crossing, in track then line order.
+        """
+        frame = result.frame
+        events: list[Event] = []
+        tracks = result.tracks
+        if len(tracks):
+            if self._relative and frame.size != self._size:
+                self._size = frame.size
+                self._set_ends(frame.size)
+            confirmed = tracks.state == _TRACKING
+            if confirmed.all():
+                self._step(tracks.id, tracks.xyxy, tracks.class_id, tracks.score, frame, events)
+            elif confirmed.any():
+                rows = np.flatnonzero(confirmed)
+                self._step(tracks.id[rows], tracks.xyxy[rows], tracks.class_id[rows],
+                           tracks.score[rows], frame, events)
+        for e in result.events:
+            if e.kind == TRACK_ENDED:
+                self.state.release(e.track_id)
+        result.extras["lines"] = self._current()
+        return events
+
+    def _step(self, ids: np.ndarray, xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
+              frame: Frame, events: list[Event]) -> None:
+        st = self.state
+        s = st.slots(ids.tolist())
+        boxes = xyxy.astype(np.float64)
+        pts = self._anchors.points(boxes)  # (n, U, 2)
+        a, d = self._a, self._d
+        cross = d[:, 0] * (pts[..., 1:2] - a[:, 1]) - d[:, 1] * (pts[..., 0:1] - a[:, 0])  # (n, U, L)
+        if self._anchors.single:
+            side = np.sign(cross[:, 0]).astype(np.int32)
+            ref = np.broadcast_to(pts[:, :1], (len(boxes), len(self.lines), 2))
+        else:
+            req = ~self._anchors.required
+            side = (((cross > 0) | req).all(axis=1).astype(np.int32)
+                    - ((cross < 0) | req).all(axis=1))
+            ref = np.einsum("nuc,ul->nlc", pts, self._anchors.mean_weights)
+        ints = st.ints[s]
+        flts = st.floats[s]
+        conf = ints[..., _CONF]
+        run_side = ints[..., _RUN_SIDE]
+        run_len = ints[..., _RUN_LEN]
+        seen = side != 0
+        new_run = seen & (side != run_side)
+        run_len = np.where(new_run, 1, run_len + seen)
+        run_side = np.where(new_run, side, run_side)
+        np.copyto(flts[..., 2:], ref, where=new_run[..., None])
+        settle = seen & (run_len >= self._min_frames)  # this frame completes a run on `side`
+        crossed = settle & (conf == -side)
+        if crossed.any():
+            last_old = flts[..., :2].copy()
+        conf = np.where(settle, side, conf)
+        np.copyto(flts[..., :2], ref, where=(seen & (side == conf))[..., None])
+        ints[..., _CONF] = conf
+        ints[..., _RUN_SIDE] = run_side
+        ints[..., _RUN_LEN] = run_len
+        if crossed.any():
+            r_idx, l_idx = np.nonzero(crossed)
+            hit, _, _ = segment_intersection(
+                last_old[r_idx, l_idx], flts[r_idx, l_idx, 2:], self._ends[l_idx, 0],
+                self._ends[l_idx, 1])
+            for r, ln_i, ok in zip(r_idx.tolist(), l_idx.tolist(), hit.tolist(), strict=True):
+                line = self.lines[ln_i]
+                cls = int(class_id[r])
+                if not ok or (line.classes is not None and cls not in line.classes):
+                    continue
+                if line.once_per_track:
+                    if ints[r, ln_i, _COUNTED]:
+                        continue
+                    ints[r, ln_i, _COUNTED] = 1
+                direction = line.directions[0] if side[r, ln_i] > 0 else line.directions[1]
+                per = self.counts[line.name][direction]
+                per[cls] = per.get(cls, 0) + 1
+                self._dirty = True
+                events.append(Event(
+                    "line_cross", frame.index, float(frame.timestamp), int(ids[r]),
+                    {"line": line.name, "direction": direction, "class_id": cls,
+                     "score": round(float(score[r]), 4), "box": box_list(boxes[r])},
+                    phase="instant"))
+        st.ints[s] = ints
+        st.floats[s] = flts
+
+    def finish(self, frame: Frame | None) -> list[Event]:
+        """End of stream: crossings are instants, so nothing is owed; the state is cleared."""
+        for slot in self.state.live().tolist():
+            self.state.release(int(self.state.ids[slot]))
+        return []
+
+    def _current(self) -> dict[str, Any]:
+        if self._dirty:
+            self._snapshot = {
+                name: {d: {"total": sum(per.values()), "by_class": dict(sorted(per.items()))}
+                       for d, per in dirs.items()}
+                for name, dirs in self.counts.items()
+            }
+            self._dirty = False
+        return self._snapshot

@@ -1,0 +1,549 @@
+"""Ground speed and heading of tracks through a ground-plane homography, and speeding events.
+
+One job: the :class:`SpeedAnalytics` pipeline step, configured by a validated
+:class:`SpeedConfig` holding one camera's :class:`Calibration`.
+
+- **Calibration.** Four image points (pixels) and their ground-plane coordinates (metres)
+  give the plane-to-plane homography ``H`` (the normalised direct linear transform of
+  Hartley & Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., algorithm 4.2,
+  in float64).  The calibrated area is the quadrilateral of the four image points; a point
+  outside it has no speed (the homography extrapolates badly, and beyond the horizon not
+  at all).
+- **Speed.** A track's ground point (the bottom centre of its box) is mapped to the plane
+  each frame; its velocity is the least-squares slope of position against time over the
+  samples of the last ``window_s`` seconds (a first-order Savitzky-Golay-style smoother,
+  robust to per-frame jitter of the box bottom).  The speed is reported in km/h (capped at
+  ``max_kmh``), with the running mean and maximum of the track, and the heading in
+  degrees (0 along the world +X axis, 90 along +Y; ``None`` below ``heading_min_kmh``).
+  Samples come from every confirmed track reported (``TRACKING``, and ``RECOVERY`` on its
+  predicted box); the speed is ``None`` until the window spans ``min_span_s`` and while
+  the ground point is outside the calibrated area.
+- **Speeding.** Each :class:`SpeedLimit` names a zone (a
+  :class:`~livetrack.analytics.zones.Zone`, tested here with the zone's own polygon and
+  anchor, or the name of a zone of a :class:`~livetrack.analytics.zones.ZoneAnalytics`
+  that runs earlier in the pipeline, read from ``result.extras["zones"]``) and a limit:
+  ``speeding`` starts on the first frame a track in the zone goes faster than the limit
+  and ends when it slows below ``limit - release_kmh`` (``reason`` ``"slowed"``: the
+  hysteresis), leaves the zone (``"left_zone"``), has no speed (``"no_speed"``), ends
+  (``"track_ended"``) or the stream does (``"end_of_stream"``).
+
+Event data: ``zone``, ``class_id``, ``score``, ``box``, ``speed_kmh``, ``heading_deg`` and
+``limit_kmh``; the end adds ``max_kmh``, ``duration_s`` and ``reason``.  Per frame
+``result.extras["speed"]`` maps each confirmed track reported to ``{"speed_kmh",
+"mean_kmh", "max_kmh", "heading_deg"}`` (``None`` where unknown).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+
+from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics.geometry import AnchorSet, PolygonSet, segments_touch
+from livetrack.analytics.zones import Zone
+from livetrack.errors import ConfigError
+from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
+
+__all__ = ["Calibration", "SpeedAnalytics", "SpeedConfig", "SpeedLimit", "homography"]
+
+_TRACKING = STATE_CODES.index(TrackState.TRACKING)
+_RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
+_MS_TO_KMH = 3.6
+
+
+def _quad(points: object, what: str, name: str) -> np.ndarray:
+    """Four distinct finite points, no three collinear, as ``(4, 2)`` float64."""
+    try:
+        p = np.asarray(points, np.float64)
+    except (TypeError, ValueError):
+        p = np.zeros(0)
+    if p.shape != (4, 2):
+        raise ConfigError(
+            f"calibration {name!r}: {what} points must be four [x, y] pairs, got "
+            f"{np.shape(points)}"
+        )
+    if not np.isfinite(p).all():
+        raise ConfigError(f"calibration {name!r}: {what} points have a non-finite value; give numbers")
+    for i, j in combinations(range(4), 2):
+        if (p[i] == p[j]).all():
+            raise ConfigError(
+                f"calibration {name!r}: {what} points {i} and {j} are the same {p[i].tolist()}; "
+                "give four different points"
+            )
+    scale = float(np.ptp(p, axis=0).max())
+    for i, j, k in combinations(range(4), 3):
+        u, v = p[j] - p[i], p[k] - p[i]
+        if abs(u[0] * v[1] - u[1] * v[0]) <= 1e-9 * scale * scale:
+            raise ConfigError(
+                f"calibration {name!r}: {what} points {i}, {j} and {k} are collinear; "
+                "pick four points of which no three lie on a line"
+            )
+    return p
+
+
+def homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """The 3x3 homography mapping four ``src`` points onto four ``dst`` points (float64).
+
+    The normalised DLT (Hartley & Zisserman, algorithm 4.2): both point sets are moved to
+    their centroid and scaled to a mean distance of sqrt(2), the 8x8 system with
+    ``h33 = 1`` is solved, and the normalisation is undone.
+
+    Examples
+    --------
+    >>> src = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+    >>> h = homography(src, 2 * src + 1)
+    >>> np.round(h / h[2, 2], 6).tolist()
+    [[2.0, 0.0, 1.0], [0.0, 2.0, 1.0], [0.0, 0.0, 1.0]]
+    """
+
+    def normaliser(p: np.ndarray) -> np.ndarray:
+        c = p.mean(axis=0)
+        d = np.sqrt(((p - c) ** 2).sum(axis=1)).mean()
+        s = math.sqrt(2.0) / d
+        return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
+
+    src = np.asarray(src, np.float64)
+    dst = np.asarray(dst, np.float64)
+    ts, td = normaliser(src), normaliser(dst)
+    a = (np.c_[src, np.ones(4)] @ ts.T)[:, :2]
+    b = (np.c_[dst, np.ones(4)] @ td.T)[:, :2]
+    m = np.zeros((8, 8))
+    rhs = np.zeros(8)
+    for i, ((x, y), (u, v)) in enumerate(zip(a, b, strict=True)):
+        m[2 * i] = [x, y, 1, 0, 0, 0, -u * x, -u * y]
+        m[2 * i + 1] = [0, 0, 0, x, y, 1, -v * x, -v * y]
+        rhs[2 * i], rhs[2 * i + 1] = u, v
+    h = np.append(np.linalg.solve(m, rhs), 1.0).reshape(3, 3)
+    h = np.linalg.inv(td) @ h @ ts
+    return h / h[2, 2]
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A camera's ground plane: four image points and their world coordinates.
+
+    Parameters
+    ----------
+    image_points : sequence of (x, y)
+        Four points in pixels, in order around the calibrated area (a simple
+        quadrilateral), no three collinear.
+    world_points : sequence of (X, Y)
+        The same points on the ground plane in metres, in the same order.
+    name : str
+        The camera's name, for messages.
+
+    Attributes
+    ----------
+    matrix : np.ndarray
+        The 3x3 float64 homography from pixels to metres.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the problem: not four points, non-finite values, duplicates, three
+        collinear points, a self-intersecting quadrilateral, or a mapping that folds the area
+        through the horizon (a concave quadrilateral matched with a convex one).
+
+    Examples
+    --------
+    >>> cal = Calibration([[0, 0], [100, 0], [100, 50], [0, 50]],
+    ...                   [[0, 0], [20, 0], [20, 10], [0, 10]])
+    >>> cal.to_world(np.array([[50.0, 25.0]])).round(6).tolist()
+    [[10.0, 5.0]]
+    >>> Calibration([[0, 0], [1, 1], [2, 2], [0, 5]], [[0, 0], [1, 0], [1, 1], [0, 1]])
+    Traceback (most recent call last):
+    ...
+    livetrack.errors.ConfigError: calibration 'camera': image points 0, 1 and 2 are collinear; pick four points of which no three lie on a line
+    """
+
+    image_points: Sequence[Sequence[float]]
+    world_points: Sequence[Sequence[float]]
+    name: str = "camera"
+
+    def __post_init__(self) -> None:
+        img = _quad(self.image_points, "image", self.name)
+        world = _quad(self.world_points, "world", self.name)
+        for what, p in (("image", img), ("world", world)):
+            if segments_touch(p[0], p[1], p[2], p[3]) or segments_touch(p[1], p[2], p[3], p[0]):
+                raise ConfigError(
+                    f"calibration {self.name!r}: the {what} points make a self-intersecting "
+                    "quadrilateral; list them in order around the area"
+                )
+        h = homography(img, world)
+        w = np.c_[img, np.ones(4)] @ h[2]
+        if not (np.sign(w) == np.sign(w[0])).all():
+            raise ConfigError(
+                f"calibration {self.name!r}: the mapping folds the area through the horizon "
+                "(one quadrilateral is concave where the other is not); pick four points "
+                "around a convex area, listed in the same order"
+            )
+        object.__setattr__(self, "image_points", tuple(map(tuple, img.tolist())))
+        object.__setattr__(self, "world_points", tuple(map(tuple, world.tolist())))
+        object.__setattr__(self, "matrix", h)
+        object.__setattr__(self, "_area", PolygonSet([img]))
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        """``(N, 2)`` ground-plane metres of ``(N, 2)`` image points (pixels)."""
+        p = np.asarray(points, np.float64).reshape(-1, 2)
+        h = self.matrix
+        w = p @ h[2, :2] + h[2, 2]
+        return (p @ h[:2, :2].T + h[:2, 2]) / w[:, None]
+
+    def covers(self, points: np.ndarray) -> np.ndarray:
+        """``(N,)`` bool: which image points lie in the calibrated area (edges included)."""
+        return self._area.contains(points)[:, 0]
+
+
+@dataclass(frozen=True)
+class SpeedLimit:
+    """A speed limit in one zone.
+
+    Parameters
+    ----------
+    zone : Zone or str
+        The zone: a :class:`~livetrack.analytics.zones.Zone` (tested on the track's box with
+        the zone's own polygon and anchor), or the name of a zone of a ``ZoneAnalytics``
+        step that runs before the speed step (its ``extras["zones"]`` membership).
+    limit_kmh : float
+        The limit (> 0).
+    """
+
+    zone: Zone | str
+    limit_kmh: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.zone, Zone) and not (isinstance(self.zone, str) and self.zone):
+            raise ConfigError(f"SpeedLimit zone={self.zone!r} must be a Zone or a zone name")
+        v = self.limit_kmh
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
+            raise ConfigError(f"SpeedLimit {self.zone_name!r}: limit_kmh={v!r} must be a number > 0")
+
+    @property
+    def zone_name(self) -> str:
+        """The zone's name."""
+        return self.zone.name if isinstance(self.zone, Zone) else self.zone
+
+
+@dataclass(frozen=True)
+class SpeedConfig:
+    """Parameters of :class:`SpeedAnalytics`.
+
+    Parameters
+    ----------
+    calibration : Calibration
+        The camera's ground plane.
+    window_s : float
+        Length of the sliding window of the least-squares fit (about a second).
+    min_span_s : float
+        Least time the samples in the window must span before a speed is reported.
+    max_kmh : float
+        Speeds above it are reported as it (a glitch of the box bottom can fake any speed).
+    max_samples : int
+        Ring-buffer length per track; the window holds at most this many samples (64: a
+        second at 60 fps).
+    limits : sequence of SpeedLimit
+        Zone speed limits raising ``speeding`` events.
+    release_kmh : float
+        Hysteresis: a speeding track ends when it slows below ``limit - release_kmh``.
+    heading_min_kmh : float
+        Below this speed the heading is ``None`` (a still object has no direction).
+
+    Raises
+    ------
+    ConfigError
+        On an invalid value (one line naming it).
+    """
+
+    calibration: Calibration
+    window_s: float = 1.0
+    min_span_s: float = 0.3
+    max_kmh: float = 200.0
+    max_samples: int = 64
+    limits: Sequence[SpeedLimit] = ()
+    release_kmh: float = 2.0
+    heading_min_kmh: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.calibration, Calibration):
+            raise ConfigError(
+                f"SpeedConfig calibration={self.calibration!r} must be a Calibration(image_points, "
+                "world_points)"
+            )
+        for name, low in (("window_s", 0.0), ("max_kmh", 0.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not low < v < math.inf:
+                raise ConfigError(f"SpeedConfig {name}={v!r} must be a finite number > {low:g}")
+        for name in ("min_span_s", "release_kmh", "heading_min_kmh"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < math.inf:
+                raise ConfigError(f"SpeedConfig {name}={v!r} must be a finite number >= 0")
+        if self.min_span_s > self.window_s:
+            raise ConfigError(
+                f"SpeedConfig min_span_s={self.min_span_s} is longer than window_s="
+                f"{self.window_s}; lower it"
+            )
+        m = self.max_samples
+        if isinstance(m, bool) or not isinstance(m, int) or m < 2:
+            raise ConfigError(f"SpeedConfig max_samples={m!r} must be an integer >= 2")
+        limits = tuple(self.limits)
+        for lim in limits:
+            if not isinstance(lim, SpeedLimit):
+                raise ConfigError(f"SpeedConfig limits item {lim!r} is not a SpeedLimit(zone, limit_kmh)")
+        names = [lim.zone_name for lim in limits]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"SpeedConfig limits: a zone has two limits ({names}); keep one per zone")
+        object.__setattr__(self, "limits", limits)
+
+
+class SpeedAnalytics:
+    """Pipeline step: per-track ground speed and heading, and ``speeding`` events.
+
+    Parameters
+    ----------
+    config : SpeedConfig
+        Calibration, smoothing window, cap and speed limits.
+
+    Examples
+    --------
+    >>> from livetrack.types import Detections, Frame, FrameResult, Tracks
+    >>> cal = Calibration([[0, 0], [100, 0], [100, 100], [0, 100]],
+    ...                   [[0, 0], [10, 0], [10, 10], [0, 10]])  # 10 pixels per metre
+    >>> step = SpeedAnalytics(SpeedConfig(cal))
+    >>> img = np.zeros((100, 100), np.uint8)
+    >>> for i in range(30):  # 25 fps, 1 pixel = 0.1 m per frame: 2.5 m/s = 9 km/h
+    ...     x = 10.0 + i
+    ...     res = FrameResult(Frame(img, i, i / 25), Detections.empty(),
+    ...                       Tracks(np.array([[x - 5, 40, x + 5, 50]]), id=[1]))
+    ...     _ = step.update(res)
+    >>> s = res.extras["speed"][1]
+    >>> round(s["speed_kmh"], 3), round(s["heading_deg"], 3)
+    (9.0, 0.0)
+    """
+
+    def __init__(self, config: SpeedConfig) -> None:
+        if not isinstance(config, SpeedConfig):
+            raise ConfigError(f"SpeedAnalytics: {config!r} is not a SpeedConfig")
+        self.config = config
+        self.calibration = config.calibration
+        self.limits = config.limits
+        nl = len(self.limits)
+        self._limit = np.array([lim.limit_kmh for lim in self.limits])
+        self._own = [k for k, lim in enumerate(self.limits) if isinstance(lim.zone, Zone)]
+        self._named = [k for k, lim in enumerate(self.limits) if not isinstance(lim.zone, Zone)]
+        own_zones = [self.limits[k].zone for k in self._own]
+        self._anchors = AnchorSet([z.anchor for z in own_zones]) if own_zones else None
+        self._relative = any(z.units == "fractions" for z in own_zones)
+        self._size: tuple[int, int] | None = None
+        self._polygons = (PolygonSet([z.pixels((1, 1)) for z in own_zones])
+                          if own_zones and not self._relative else None)
+        k = config.max_samples
+        self.state = SlotState({
+            "buf": ((k, 3), np.float64, -math.inf),  # t, X, Y; t = -inf: no sample
+            "head": ((), np.int64, 0),
+            "stats": ((3,), np.float64, 0.0),  # sum of speeds, number of speeds, max
+            "speeding": ((nl,), bool, False),
+            "since": ((nl,), np.float64, 0.0),
+            "top": ((nl,), np.float64, 0.0),
+            "box": ((4,), np.float64, 0.0),
+            "score": ((), np.float64, 0.0),
+            "cls": ((), np.int64, 0),
+            "last": ((2,), np.float64, math.nan),  # last speed, heading
+        })
+
+    def update(self, result: FrameResult) -> list[Event]:
+        """Add this frame's ground points; the speeding events that fired.
+
+        Parameters
+        ----------
+        result : FrameResult
+            The frame's result (``tracks``; ``extras["zones"]`` for limits named by zone).
+
+        Returns
+        -------
+        list of Event
+            ``speeding`` starts and ends.
+        """
+        frame = result.frame
+        events: list[Event] = []
+        tracks = result.tracks
+        per_track: dict[int, dict[str, float | None]] = {}
+        if len(tracks):
+            code = tracks.state
+            live = (code == _TRACKING) | (code == _RECOVERY)
+            if live.any():
+                rows = None if live.all() else np.flatnonzero(live)
+                per_track = self._step(tracks, rows, result, events)
+        for e in result.events:
+            if e.kind == TRACK_ENDED:
+                slot = self.state.find(e.track_id)
+                if slot is not None:
+                    for k in np.flatnonzero(self.state.speeding[slot]).tolist():
+                        self._end(slot, k, frame, "track_ended", events)
+                    self.state.release(e.track_id)
+        result.extras["speed"] = per_track
+        return events
+
+    def _step(self, tracks: Any, rows: np.ndarray | None, result: FrameResult,
+              events: list[Event]) -> dict[int, dict[str, float | None]]:
+        cfg = self.config
+        st = self.state
+        frame = result.frame
+        t = float(frame.timestamp)
+        if rows is None:
+            ids, xyxy, score, cls = tracks.id, tracks.xyxy, tracks.score, tracks.class_id
+        else:
+            ids, xyxy = tracks.id[rows], tracks.xyxy[rows]
+            score, cls = tracks.score[rows], tracks.class_id[rows]
+        id_list = ids.tolist()
+        s = st.slots(id_list)
+        boxes = xyxy.astype(np.float64)
+        ground = np.empty((len(boxes), 2))
+        ground[:, 0] = 0.5 * (boxes[:, 0] + boxes[:, 2])
+        ground[:, 1] = boxes[:, 3]
+        covered = self.calibration.covers(ground)
+        world = self.calibration.to_world(ground)
+        k = cfg.max_samples
+        head = st.head[s]
+        sample = np.empty((len(s), 3))
+        sample[:, 0] = np.where(covered, t, -math.inf)
+        sample[:, 1:] = world
+        st.buf[s, head % k] = sample
+        st.head[s] = head + 1
+        buf = st.buf[s]  # (n, k, 3)
+        m = buf[..., 0] >= t - cfg.window_s - 1e-9
+        tt = np.where(m, buf[..., 0] - t, 0.0)
+        xy = np.where(m[..., None], buf[..., 1:] - world[:, None], 0.0)
+        cnt = m.sum(axis=1)
+        st_ = tt.sum(axis=1)
+        stt = np.einsum("nk,nk->n", tt, tt)
+        sx = xy.sum(axis=1)
+        stx = np.einsum("nk,nkc->nc", tt, xy)
+        den = cnt * stt - st_ * st_
+        ok = covered & (cnt >= 2) & (-tt.min(axis=1) >= cfg.min_span_s - 1e-9) & (den > 0)
+        den = np.where(ok, den, 1.0)
+        v = (cnt[:, None] * stx - st_[:, None] * sx) / den[:, None]  # m/s
+        kmh = np.minimum(_MS_TO_KMH * np.hypot(v[:, 0], v[:, 1]), cfg.max_kmh)
+        heading = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 360.0
+        stats = st.stats[s]
+        stats[:, 0] += np.where(ok, kmh, 0.0)
+        stats[:, 1] += ok
+        stats[:, 2] = np.where(ok, np.maximum(stats[:, 2], kmh), stats[:, 2])
+        st.stats[s] = stats
+        st.box[s] = boxes
+        st.score[s] = score
+        st.cls[s] = cls
+        if len(self.limits):
+            self._speeding(s, id_list, boxes, score, cls, ok, kmh, heading, result, events)
+        has_heading = ok & (kmh >= cfg.heading_min_kmh)
+        mean = np.where(stats[:, 1] > 0, stats[:, 0] / np.maximum(stats[:, 1], 1), np.nan)
+        top = np.where(stats[:, 1] > 0, stats[:, 2], np.nan)
+        return {
+            tid: {"speed_kmh": c if o else None, "mean_kmh": a if a == a else None,
+                  "max_kmh": x if x == x else None, "heading_deg": h if hh else None}
+            for tid, o, c, a, x, h, hh in zip(
+                id_list, ok.tolist(), kmh.tolist(), mean.tolist(), top.tolist(),
+                heading.tolist(), has_heading.tolist(), strict=True)
+        }
+
+    def _in_zones(self, s: np.ndarray, id_list: list[int], boxes: np.ndarray,
+                  result: FrameResult) -> np.ndarray:
+        """``(n, L)`` bool: track in the zone of each limit."""
+        inside = np.zeros((len(s), len(self.limits)), bool)
+        if self._own:
+            size = result.frame.size
+            if self._relative and size != self._size:
+                self._size = size
+                self._polygons = PolygonSet([self.limits[k].zone.pixels(size) for k in self._own])
+            pts = self._anchors.points(boxes)
+            if self._anchors.single:
+                geom = self._polygons.contains(pts[:, 0])
+            else:
+                n, u = pts.shape[:2]
+                each = self._polygons.contains(pts.reshape(-1, 2)).reshape(n, u, -1)
+                geom = (each | ~self._anchors.required).all(axis=1)
+            inside[:, self._own] = geom
+        if self._named:
+            zones = result.extras.get("zones")
+            for k in self._named:
+                name = self.limits[k].zone_name
+                if not isinstance(zones, dict) or name not in zones:
+                    raise ConfigError(
+                        f"SpeedAnalytics: speed limit zone {name!r} is not in "
+                        "result.extras['zones']; run a ZoneAnalytics with that zone before the "
+                        "speed step, or give the Zone itself in SpeedLimit"
+                    )
+                members = set(zones[name]["ids"])
+                inside[:, k] = [tid in members for tid in id_list]
+        return inside
+
+    def _speeding(self, s: np.ndarray, id_list: list[int], boxes: np.ndarray, score: np.ndarray,
+                  cls: np.ndarray, ok: np.ndarray, kmh: np.ndarray, heading: np.ndarray,
+                  result: FrameResult, events: list[Event]) -> None:
+        st = self.state
+        frame = result.frame
+        t = float(frame.timestamp)
+        inside = self._in_zones(s, id_list, boxes, result)
+        active = st.speeding[s]
+        fast = ok[:, None] & (kmh[:, None] > self._limit)
+        start = inside & fast & ~active
+        slow = ok[:, None] & (kmh[:, None] < self._limit - self.config.release_kmh)
+        stop = active & (~inside | ~ok[:, None] | slow)
+        top = st.top[s]
+        np.copyto(top, np.maximum(top, kmh[:, None]), where=active & ok[:, None])
+        st.top[s] = top
+        last = np.empty((len(s), 2))
+        last[:, 0] = np.where(ok, kmh, np.nan)
+        last[:, 1] = np.where(ok & (kmh >= self.config.heading_min_kmh), heading, np.nan)
+        st.last[s] = last
+        if not (start.any() or stop.any()):
+            return
+        for r, k in zip(*np.nonzero(stop), strict=True):
+            reason = "left_zone" if not inside[r, k] else "no_speed" if not ok[r] else "slowed"
+            self._end(int(s[r]), int(k), frame, reason, events)
+        for r, k in zip(*np.nonzero(start), strict=True):
+            slot = int(s[r])
+            st.speeding[slot, k] = True
+            st.since[slot, k] = t
+            st.top[slot, k] = kmh[r]
+            lim = self.limits[k]
+            events.append(Event(
+                "speeding", frame.index, t, id_list[r],
+                {"zone": lim.zone_name, "class_id": int(cls[r]),
+                 "score": round(float(score[r]), 4), "box": box_list(boxes[r]),
+                 "speed_kmh": round(float(kmh[r]), 3), "heading_deg": _opt(last[r, 1]),
+                 "limit_kmh": float(lim.limit_kmh)},
+                phase="start"))
+
+    def _end(self, slot: int, k: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
+        st = self.state
+        st.speeding[slot, k] = False
+        lim = self.limits[k]
+        t = float(frame.timestamp) if frame is not None else 0.0
+        events.append(Event(
+            "speeding", frame.index if frame is not None else -1, t, int(st.ids[slot]),
+            {"zone": lim.zone_name, "class_id": int(st.cls[slot]),
+             "score": round(float(st.score[slot]), 4), "box": box_list(st.box[slot]),
+             "speed_kmh": _opt(st.last[slot, 0]), "heading_deg": _opt(st.last[slot, 1]),
+             "limit_kmh": float(lim.limit_kmh), "max_kmh": round(float(st.top[slot, k]), 3),
+             "duration_s": round(t - float(st.since[slot, k]), 6), "reason": reason},
+            phase="end"))
+
+    def finish(self, frame: Frame | None) -> list[Event]:
+        """End of stream: a ``speeding`` end (``reason`` ``"end_of_stream"``) for each open one."""
+        events: list[Event] = []
+        st = self.state
+        for slot in st.live().tolist():
+            for k in np.flatnonzero(st.speeding[slot]).tolist():
+                self._end(slot, k, frame, "end_of_stream", events)
+            st.release(int(st.ids[slot]))
+        return events
+
+
+def _opt(value: float) -> float | None:
+    v = float(value)
+    return None if v != v else round(v, 3)

@@ -51,6 +51,12 @@ _EXPORTS: dict[str, str] = {
     "LIVENESS_MODELS": "livetrack.liveness.registry",
     # the frame loop
     "Pipeline": "livetrack.pipeline",
+    # analytics steps
+    "ZoneAnalytics": "livetrack.analytics.zones",
+    "LineAnalytics": "livetrack.analytics.lines",
+    "StationaryAnalytics": "livetrack.analytics.stationary",
+    "SpeedAnalytics": "livetrack.analytics.speed",
+    "HeatmapAnalytics": "livetrack.analytics.heatmap",
     # sinks
     "AnnotatedVideoSink": "livetrack.io.sinks",
     "MotTracksSink": "livetrack.io.sinks",

@@ -13,6 +13,7 @@ from livetrack.analytics.geometry import (
     anchor_points,
     check_line,
     check_polygon,
+    is_convex,
     points_in_polygon,
     resolve_points,
     segment_intersection,
@@ -160,3 +161,38 @@ def test_check_line_rejects_zero_length_and_bad_points():
     one(check_line, [0, 0], [2, 0.5], "gate", units="fractions", match="outside 0-1")
     a, b = check_line([0, 0], (5, 1), "gate")
     assert a.tolist() == [0, 0] and b.tolist() == [5, 1]
+
+
+def test_convex_shortcut_gives_the_crossing_number_answers_edges_included():
+    rng = np.random.default_rng(2)
+    hexagon = np.array([[50 + 30 * np.cos(a), 40 + 20 * np.sin(a)]
+                        for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)])
+    twelve = np.array([[40 + 35 * np.cos(a), 45 + 30 * np.sin(a)]
+                       for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)])
+    star = np.array([[40 + r * np.cos(a), 40 + r * np.sin(a)]
+                     for a, r in zip(np.linspace(0, 2 * np.pi, 18, endpoint=False), [35, 12] * 9,
+                                     strict=True)])
+    # edge counts 4, 6, 6, 3, 12 (padded to 16) convex; 6, 18 (padded to 24) concave
+    polys = [SQUARE * 7, hexagon, hexagon[::-1] + 5, np.array([[0, 0], [60, 10], [20, 70]], float),
+             twelve, ELL * 6, star]
+    assert [is_convex(p) for p in polys] == [True] * 5 + [False] * 2
+    pts = [rng.uniform(-5, 85, (3000, 2))]
+    for p in polys:  # points on every edge and every vertex
+        a, b = p, np.roll(p, -1, axis=0)
+        u = rng.uniform(0, 1, (len(p), 20, 1))
+        pts += [(a[:, None] + u * (b - a)[:, None]).reshape(-1, 2), p]
+    pts = np.concatenate(pts)
+    fast = PolygonSet(polys).contains(pts)
+    reference = PolygonSet(polys, crossing_only=True).contains(pts)
+    assert fast.tolist() == reference.tolist()
+    n_random = 3000
+    assert reference[n_random:].any(axis=1).all()  # every boundary point is inside some polygon
+
+
+def test_points_on_a_nearly_horizontal_edge_of_a_concave_polygon():
+    # y differs by 1e-13 along the top edge: an x-intercept formula breaks there
+    dart = np.array([[0, 0], [10, 1e-13], [10, 10], [5, 3], [0, 10]])
+    assert not is_convex(dart)
+    on_top = np.array([[x, x * 1e-14] for x in (0.5, 3.3, 7.1, 9.9)])
+    assert points_in_polygon(on_top, dart).all()
+    assert not points_in_polygon(on_top - [0, 1e-3], dart).any()

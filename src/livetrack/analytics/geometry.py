@@ -24,7 +24,7 @@ the right (for a horizontal segment drawn left to right, left is above it).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -38,6 +38,7 @@ __all__ = [
     "anchor_points",
     "check_line",
     "check_polygon",
+    "is_convex",
     "points_in_polygon",
     "polygon_area",
     "resolve_points",
@@ -152,8 +153,8 @@ class AnchorSet:
 
     def points(self, xyxy: np.ndarray) -> np.ndarray:
         """``(N, U, 2)`` float64 points of ``(N, 4)`` boxes."""
-        boxes = np.asarray(xyxy, np.float64).reshape(-1, 4)
-        return (boxes @ self.matrix).reshape(len(boxes), len(self.used), 2)
+        p = np.asarray(xyxy, np.float64).reshape(-1, 4) @ self.matrix
+        return p.reshape(len(p), len(self.used), 2)
 
 
 # --------------------------------------------------------------------------- polygons
@@ -354,17 +355,41 @@ def resolve_points(points: np.ndarray, units: str, frame_size: tuple[int, int]) 
     return p
 
 
-class PolygonSet:
-    """Several polygons tested at once against many points (crossing number, edges inclusive).
+def is_convex(points: np.ndarray) -> bool:
+    """Whether a simple polygon is convex (every turn the same way; straight turns allowed).
 
-    The edges of all polygons are concatenated, so a test of M points against Z polygons
-    with E edges in all is a handful of numpy operations on ``(M, E)`` arrays and one
-    ``reduceat`` per polygon boundary.
+    Examples
+    --------
+    >>> is_convex(np.array([[0, 0], [4, 0], [4, 4], [0, 4]])), is_convex(np.array(
+    ...     [[0, 0], [4, 0], [4, 4], [2, 1], [0, 4]]))
+    (True, False)
+    """
+    p = np.asarray(points, np.float64)
+    e = np.roll(p, -1, axis=0) - p
+    turn = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    return bool((turn >= 0).all() or (turn <= 0).all())
+
+
+class PolygonSet:
+    """Several polygons tested at once against many points (edges and vertices count inside).
+
+    Concave polygons use the crossing number; convex ones (most zones) take a shortcut with
+    the same answers: a point is inside when its signed distance to every edge's line is at
+    least ``-1e-6`` pixel.  Every polygon's edges are padded to the same count (4, or a
+    multiple of 8: a repeated edge for a convex polygon, a zero-length one that never
+    crosses for a concave one), so the per-edge booleans of one polygon fill whole 32- or
+    64-bit words and "all edges", "any edge" and "odd number of crossings" are one integer
+    comparison or bit count per word instead of a ``reduceat`` -- a test of M points
+    against Z polygons is a handful of numpy operations on ``(M, E)`` arrays.
 
     Parameters
     ----------
     polygons : sequence of np.ndarray
-        ``(K_z, 2)`` vertices of each polygon, in pixels.
+        ``(K_z, 2)`` vertices of each polygon, in pixels (simple polygons, as validated by
+        :func:`check_polygon`).
+    crossing_only : bool
+        Use the crossing number for convex polygons too (the reference the tests compare
+        the shortcut with).
 
     Examples
     --------
@@ -374,25 +399,14 @@ class PolygonSet:
     [[True, False], [True, True], [False, True], [False, False]]
     """
 
-    def __init__(self, polygons: Sequence[np.ndarray]) -> None:
+    def __init__(self, polygons: Sequence[np.ndarray], crossing_only: bool = False) -> None:
         polys = [np.asarray(p, np.float64).reshape(-1, 2) for p in polygons]
         self.n = len(polys)
-        if not polys:
-            self.starts = np.zeros(0, np.intp)
-            return
-        a = np.concatenate(polys)
-        b = np.concatenate([np.roll(p, -1, axis=0) for p in polys])
-        self.starts = np.cumsum([0] + [len(p) for p in polys[:-1]]).astype(np.intp)
-        x1, y1, x2, y2 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
-        horizontal = y1 == y2
-        dy = np.where(horizontal, 1.0, y2 - y1)
-        self._x1, self._y1, self._y2 = x1, y1, y2
-        self._slope = np.where(horizontal, 0.0, (x2 - x1) / dy)  # dx per unit y
-        self._ymin = np.minimum(y1, y2) - _EDGE_TOL
-        self._ymax = np.maximum(y1, y2) + _EDGE_TOL
-        # on the edge: px - x(py) within [lo, hi]; a horizontal edge spans its whole x range
-        self._lo = np.where(horizontal, np.minimum(x1, x2) - x1, 0.0) - _EDGE_TOL
-        self._hi = np.where(horizontal, np.maximum(x1, x2) - x1, 0.0) + _EDGE_TOL
+        convex = np.array([not crossing_only and is_convex(p) for p in polys], bool)
+        self._convex = np.flatnonzero(convex)
+        self._concave = np.flatnonzero(~convex)
+        self._half = _HalfPlanes([polys[z] for z in self._convex]) if len(self._convex) else None
+        self._cross = _Crossing([polys[z] for z in self._concave]) if len(self._concave) else None
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """``(M, Z)`` bool: point m is inside (or on the boundary of) polygon z.
@@ -405,12 +419,153 @@ class PolygonSet:
         pts = np.asarray(points, np.float64).reshape(-1, 2)
         if self.n == 0 or len(pts) == 0:
             return np.zeros((len(pts), self.n), bool)
+        if self._cross is None:
+            return self._half.contains(pts)
+        if self._half is None:
+            return self._cross.contains(pts)
+        out = np.empty((len(pts), self.n), bool)
+        out[:, self._convex] = self._half.contains(pts)
+        out[:, self._concave] = self._cross.contains(pts)
+        return out
+
+    def bind(self, anchors: AnchorSet) -> Callable[[np.ndarray], np.ndarray]:
+        """A test of boxes: ``f(xyxy) -> (N, U, Z)`` bool, anchor point u of box n in polygon z.
+
+        When every polygon is convex the anchor's linear map is folded into the half-plane
+        matrix, so the test is one matrix product from the boxes and one comparison.
+
+        Examples
+        --------
+        >>> square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], float)
+        >>> test = PolygonSet([square]).bind(AnchorSet(["bottom_center"]))
+        >>> test(np.array([[2, 0, 4, 10], [2, 4, 4, 11]], np.float32))[:, 0, 0].tolist()
+        [True, False]
+        """
+        m, u = anchors.matrix, len(anchors.used)
+        if self._cross is None and self.n:
+            half = self._half
+            # point u = x @ m[:, 2u:2u+2]; its distances = point @ A + b
+            w = np.concatenate([m[:, 2 * k:2 * k + 2] @ half.a for k in range(u)], axis=1)
+            thr = np.tile(-half.b, u)
+            words = half.words
+
+            def convex(xyxy: np.ndarray) -> np.ndarray:
+                x = np.asarray(xyxy, np.float64).reshape(-1, 4)
+                ok = x @ w >= thr  # (N, U * E)
+                return words.all(ok.reshape(len(x) * u, -1)).reshape(len(x), u, self.n)
+
+            return convex
+
+        def general(xyxy: np.ndarray) -> np.ndarray:
+            x = np.asarray(xyxy, np.float64).reshape(-1, 4)
+            return self.contains((x @ m).reshape(-1, 2)).reshape(len(x), u, self.n)
+
+        return general
+
+
+def _padded_edges(polys: list[np.ndarray], repeat: bool) -> tuple[np.ndarray, np.ndarray, int]:
+    """Edge start and end points of every polygon padded to the same count ``P``.
+
+    ``P`` is 4 when every polygon has at most 4 edges, else a multiple of 8.  Padding
+    repeats the last edge (``repeat``) or adds zero-length edges at the first vertex.
+    """
+    k = max(len(p) for p in polys)
+    pad = 4 if k <= 4 else 8 * -(-k // 8)
+    starts, ends = [], []
+    for p in polys:
+        a, b = p, np.roll(p, -1, axis=0)
+        extra = pad - len(p)
+        if repeat:
+            a = np.concatenate([a, np.repeat(a[-1:], extra, axis=0)])
+            b = np.concatenate([b, np.repeat(b[-1:], extra, axis=0)])
+        else:
+            a = np.concatenate([a, np.repeat(p[:1], extra, axis=0)])
+            b = np.concatenate([b, np.repeat(p[:1], extra, axis=0)])
+        starts.append(a)
+        ends.append(b)
+    return np.concatenate(starts), np.concatenate(ends), pad
+
+
+class _Words:
+    """Per-polygon reductions of ``(M, Z * P)`` booleans through integer views of the bytes."""
+
+    def __init__(self, pad: int, n: int) -> None:
+        self.dtype = np.uint32 if pad == 4 else np.uint64
+        self.per = 1 if pad == 4 else pad // 8  # words per polygon
+        self.n = n
+        ones = 0x01010101 if pad == 4 else 0x0101010101010101
+        self.all_ones = self.dtype(ones)
+
+    def words(self, flags: np.ndarray) -> np.ndarray:
+        w = flags.view(self.dtype)
+        return w if self.per == 1 else w.reshape(len(flags), self.n, self.per)
+
+    def all(self, flags: np.ndarray) -> np.ndarray:
+        eq = self.words(flags) == self.all_ones
+        return eq if self.per == 1 else eq.all(axis=2)
+
+    def any(self, flags: np.ndarray) -> np.ndarray:
+        nz = self.words(flags) != 0
+        return nz if self.per == 1 else nz.any(axis=2)
+
+    def odd(self, flags: np.ndarray) -> np.ndarray:
+        bits = np.bitwise_count(self.words(flags))
+        return (bits if self.per == 1 else bits.sum(axis=2)) & 1 == 1
+
+
+class _HalfPlanes:
+    """Convex polygons: inside when on the inner side of every edge (within the tolerance)."""
+
+    def __init__(self, polys: list[np.ndarray]) -> None:
+        a, b, pad = _padded_edges(polys, repeat=True)
+        sign = np.concatenate([np.full(pad, 1.0 if polygon_area(p) >= 0 else -1.0) for p in polys])
+        e = b - a
+        scale = sign / np.hypot(e[:, 0], e[:, 1])
+        # signed distance of p to the edge's line, positive inside: sign * (e x (p - a)) / |e|
+        self.a = np.stack([-e[:, 1] * scale, e[:, 0] * scale])  # (2, E)
+        self.b = (e[:, 1] * a[:, 0] - e[:, 0] * a[:, 1]) * scale + _EDGE_TOL
+        self.words = _Words(pad, len(polys))
+
+    def contains(self, pts: np.ndarray) -> np.ndarray:
+        return self.words.all(pts @ self.a >= -self.b)
+
+
+class _Crossing:
+    """Any simple polygons: the crossing number, with points on an edge counted inside.
+
+    For an edge A -> B spanning the point's y (half-open, so each vertex counts once), the
+    ray to the left crosses it when the point is right of A B for an edge going down and
+    left of it for one going up: the sign of the cross product times the sign of ``B_y -
+    A_y``.  The same cross product over the edge length is the point's distance to the
+    edge's line, which with the projection on the edge gives the on-edge test (robust for
+    nearly horizontal edges, where an x-intercept is not).
+    """
+
+    def __init__(self, polys: list[np.ndarray]) -> None:
+        a, b, pad = _padded_edges(polys, repeat=False)
+        e = b - a
+        down = np.where(e[:, 1] < 0, -1.0, 1.0)
+        length = np.hypot(e[:, 0], e[:, 1])
+        self._ax, self._ay = a[:, 0], a[:, 1]
+        self._ex, self._ey = e[:, 0], e[:, 1]
+        self._sx, self._sy = e[:, 0] * down, e[:, 1] * down
+        self._ylo = np.minimum(a[:, 1], b[:, 1])
+        self._yhi = np.maximum(a[:, 1], b[:, 1])
+        # cross products are distances times the length; padding edges are never "on"
+        self._tol = np.where(length > 0, _EDGE_TOL * length, -1.0)
+        self._lo = -_EDGE_TOL * length
+        self._hi = length * length + _EDGE_TOL * length
+        self._words = _Words(pad, len(polys))
+
+    def contains(self, pts: np.ndarray) -> np.ndarray:
         px, py = pts[:, :1], pts[:, 1:]
-        d = px - (self._x1 + (py - self._y1) * self._slope)  # (M, E): right of the edge's x at py
-        spans = (self._y1 > py) != (self._y2 > py)
-        inside = np.logical_xor.reduceat(spans & (d < 0), self.starts, axis=1)
-        on = (py >= self._ymin) & (py <= self._ymax) & (d >= self._lo) & (d <= self._hi)
-        return inside | np.logical_or.reduceat(on, self.starts, axis=1)
+        rx = px - self._ax  # (M, E)
+        ry = py - self._ay
+        cross = self._sx * ry - self._sy * rx
+        crossing = (py >= self._ylo) & (py < self._yhi) & (cross > 0)
+        dot = self._ex * rx + self._ey * ry
+        on = (np.abs(cross) <= self._tol) & (dot >= self._lo) & (dot <= self._hi)
+        return self._words.odd(crossing) | self._words.any(on)
 
 
 def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
@@ -422,7 +577,7 @@ def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     >>> points_in_polygon(np.array([[2, 2], [4, 2], [4, 4], [5, 2]]), sq).tolist()
     [True, True, True, False]
     """
-    return PolygonSet([polygon]).contains(points)[:, 0]
+    return PolygonSet([polygon], crossing_only=True).contains(points)[:, 0]
 
 
 # --------------------------------------------------------------------------- lines

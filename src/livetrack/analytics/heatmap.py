@@ -30,7 +30,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from livetrack.analytics._slots import SlotState
-from livetrack.analytics.geometry import ANCHORS, anchor_points
+from livetrack.analytics.geometry import ANCHORS, AnchorSet
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, FrameResult, TrackState
 
@@ -209,9 +209,11 @@ class HeatmapAnalytics:
         self.counts = Counts(config.bucket_s)
         self._classes = None if config.classes is None else np.array(config.classes, np.int64)
         self.state = SlotState({
-            "cell": ((), np.int64, -2),  # last cell (-1: outside the frame)
-            "bucket": ((), np.int64, np.iinfo(np.int64).min),  # bucket of the last frame seen
+            # (bucket, cell) of the last frame seen, as bucket * (cells + 1) + cell
+            "key": ((), np.int64, np.iinfo(np.int64).min),
         })
+        i = ANCHORS.index(config.anchor)
+        self._point = AnchorSet([ANCHORS[i]]).matrix  # (4, 2): box -> anchor point
         self._visited: dict[int, set[int]] = {}  # slot -> cells counted in its current bucket
 
     def density(self) -> np.ndarray:
@@ -243,7 +245,9 @@ class HeatmapAnalytics:
             observed = tracks.state == _TRACKING
             if self._classes is not None:
                 observed &= np.isin(tracks.class_id, self._classes)
-            if observed.any():
+            if observed.all():
+                self._step(tracks, None, frame, t)
+            elif observed.any():
                 self._step(tracks, np.flatnonzero(observed), frame, t)
         for tid in ended:
             slot = self.state.find(tid)
@@ -252,36 +256,37 @@ class HeatmapAnalytics:
                 self.state.release(tid)
         return []
 
-    def _step(self, tracks: Any, rows: np.ndarray, frame: Any, t: float) -> None:
+    def _step(self, tracks: Any, rows: np.ndarray | None, frame: Any, t: float) -> None:
         counts = self.counts
-        st = self.state
-        ids = tracks.id[rows].tolist()
-        s = st.slots(ids)
-        cls = tracks.class_id[rows]
-        p = anchor_points(tracks.xyxy[rows], self.config.anchor)[:, 0]
-        w, h = frame.size
+        ids = tracks.id.tolist() if rows is None else tracks.id[rows].tolist()
+        xyxy = tracks.xyxy if rows is None else tracks.xyxy[rows]
+        r = self.state.rows_for(ids)
         ncols, nrows = self.config.grid
-        col = np.floor(p[:, 0] * (ncols / w)).astype(np.int64)
-        row = np.floor(p[:, 1] * (nrows / h)).astype(np.int64)
-        inside = (col >= 0) & (col < ncols) & (row >= 0) & (row < nrows)
-        cell = np.where(inside, row * ncols + col, -1)
+        ncells = ncols * nrows
+        w, h = frame.size
+        c = np.floor(xyxy @ self._point * (ncols / w, nrows / h)).astype(np.int64)  # (n, 2)
+        inside = ((c >= 0) & (c < self.config.grid)).view(np.uint16)[:, 0] == 0x0101
         bucket = counts.bucket(t)
-        new_bucket = st.bucket[s] != bucket
-        changed = (st.cell[s] != cell) | new_bucket
-        if changed.any():
-            flat = self.heat.reshape(-1)
-            for r in np.flatnonzero(changed).tolist():
-                slot = int(s[r])
-                if new_bucket[r]:
-                    self._visited[slot] = set()
-                    counts.add("track", "", "", int(cls[r]), t)
-                c = int(cell[r])
-                seen = self._visited.setdefault(slot, set())
-                if c >= 0 and c not in seen:
-                    seen.add(c)
-                    flat[c] += 1
-            st.cell[s] = cell
-            st.bucket[s] = bucket
+        # one number per (bucket, cell); ncells stands for "outside the frame"
+        key = np.where(inside, c[:, 1] * ncols + c[:, 0], ncells) + bucket * (ncells + 1)
+        changed = key != r.key
+        if not np.count_nonzero(changed):
+            return
+        cls = tracks.class_id if rows is None else tracks.class_id[rows]
+        old = r.key
+        r.key = key
+        flat = self.heat.reshape(-1)
+        first = bucket * (ncells + 1)  # the smallest key of this bucket
+        for row in np.flatnonzero(changed).tolist():
+            slot = int(r.slots[row])
+            if old[row] < first:  # the track's first frame in this bucket
+                self._visited[slot] = set()
+                counts.add("track", "", "", int(cls[row]), t)
+            cell = int(key[row]) - first
+            seen = self._visited.setdefault(slot, set())
+            if cell < ncells and cell not in seen:
+                seen.add(cell)
+                flat[cell] += 1
 
     def finish(self, frame: Any) -> list:
         """End of stream: nothing is owed (the heatmap and counts stay readable)."""

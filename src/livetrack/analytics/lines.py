@@ -59,8 +59,6 @@ from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult,
 __all__ = ["Line", "LineAnalytics"]
 
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
-_CONF, _RUN_SIDE, _RUN_LEN, _COUNTED = range(4)  # packed int state per (slot, line)
-# packed float state: last position on the settled side (x, y), first position of the run (x, y)
 
 
 @dataclass(frozen=True)
@@ -194,16 +192,29 @@ class LineAnalytics:
         self.lines = lines
         self.names = tuple(ln.name for ln in lines)
         nl = len(lines)
-        self._anchors = AnchorSet([ln.anchor for ln in lines])
-        self._min_frames = np.array([ln.min_frames for ln in lines], np.int32)
+        self._anchors = anchors = AnchorSet([ln.anchor for ln in lines])
+        self._min_frames = np.array([ln.min_frames for ln in lines], np.float64)
+        # the reference point of each line (the mean of its anchor points), as a linear map
+        # of the box: distinct ones only (usually one for all lines)
+        refs, self._ref_of = np.unique(anchors.mean_weights.T, axis=0, return_inverse=True)
+        self._ref_of = self._ref_of.reshape(-1)
+        m = anchors.matrix.reshape(4, len(anchors.used), 2)
+        self._ref_map = np.einsum("kuc,ru->krc", m, refs).reshape(4, -1)  # (4, 2R)
         self._relative = any(ln.units == "fractions" for ln in lines)
         self._size: tuple[int, int] | None = None
         self._ends = np.zeros((nl, 2, 2))
         if not self._relative:
             self._set_ends((1, 1))
         self.state = SlotState({
-            "ints": ((nl, 4), np.int32, 0),
-            "floats": ((nl, 4), np.float64, 0.0),
+            "conf": ((nl,), np.float64, 0.0),  # settled side: -1 left, +1 right, 0 not yet
+            "run": ((nl,), np.float64, 0.0),  # frames in a row on run_side, off the settled one
+            "run_side": ((nl,), np.float64, 0.0),
+            "was_on": ((nl,), bool, False),  # on the settled side in the last frame seen
+            "counted": ((nl,), bool, False),
+            "last_old": ((nl, 2), np.float64, 0.0),  # last position on the settled side
+            "run_start": ((nl, 2), np.float64, 0.0),  # first position of the current run
+            "prev": ((len(refs), 2), np.float64, 0.0),  # reference points in the last frame
+            "pending": ((), bool, True),  # some line is not on its settled side
         })
         self.counts: dict[str, dict[str, dict[int, int]]] = {
             ln.name: {d: {} for d in ln.directions} for ln in lines
@@ -212,9 +223,18 @@ class LineAnalytics:
         self._dirty = True
 
     def _set_ends(self, frame_size: tuple[int, int]) -> None:
+        self._size = frame_size
         self._ends = np.stack([ln.pixels(frame_size) for ln in self.lines])
-        self._a = self._ends[:, 0]
-        self._d = self._ends[:, 1] - self._ends[:, 0]
+        a = self._ends[:, 0]
+        d = self._ends[:, 1] - a
+        # (B - A) x (P - A) = px (-dy) + py dx - c for each anchor point P = x @ m_u
+        c = d[:, 0] * a[:, 1] - d[:, 1] * a[:, 0]
+        m = self._anchors.matrix
+        u = len(self._anchors.used)
+        self._side_map = np.concatenate(
+            [np.outer(m[:, 2 * k], -d[:, 1]) + np.outer(m[:, 2 * k + 1], d[:, 0]) for k in range(u)],
+            axis=1)  # (4, U * L)
+        self._side_c = np.tile(c, u)
 
     def total(self, line: str, direction: str | None = None) -> int:
         """Crossings of ``line`` so far, in ``direction`` or in both."""
@@ -240,7 +260,6 @@ class LineAnalytics:
         tracks = result.tracks
         if len(tracks):
             if self._relative and frame.size != self._size:
-                self._size = frame.size
                 self._set_ends(frame.size)
             confirmed = tracks.state == _TRACKING
             if confirmed.all():
@@ -257,64 +276,74 @@ class LineAnalytics:
 
     def _step(self, ids: np.ndarray, xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
               frame: Frame, events: list[Event]) -> None:
-        st = self.state
-        s = st.slots(ids.tolist())
-        boxes = xyxy.astype(np.float64)
-        pts = self._anchors.points(boxes)  # (n, U, 2)
-        a, d = self._a, self._d
-        cross = d[:, 0] * (pts[..., 1:2] - a[:, 1]) - d[:, 1] * (pts[..., 0:1] - a[:, 0])  # (n, U, L)
+        r = self.state.rows_for(ids.tolist())
+        x = np.asarray(xyxy, np.float64)
+        n = len(x)
+        cross = x @ self._side_map - self._side_c  # (n, U * L)
         if self._anchors.single:
-            side = np.sign(cross[:, 0]).astype(np.int32)
-            ref = np.broadcast_to(pts[:, :1], (len(boxes), len(self.lines), 2))
+            side = np.sign(cross)
         else:
+            above = (cross > 0).reshape(n, len(self._anchors.used), -1)
+            below = (cross < 0).reshape(n, len(self._anchors.used), -1)
             req = ~self._anchors.required
-            side = (((cross > 0) | req).all(axis=1).astype(np.int32)
-                    - ((cross < 0) | req).all(axis=1))
-            ref = np.einsum("nuc,ul->nlc", pts, self._anchors.mean_weights)
-        ints = st.ints[s]
-        flts = st.floats[s]
-        conf = ints[..., _CONF]
-        run_side = ints[..., _RUN_SIDE]
-        run_len = ints[..., _RUN_LEN]
+            side = (above | req).all(axis=1).astype(np.float64) - (below | req).all(axis=1)
+        pts = (x @ self._ref_map).reshape(n, -1, 2)  # (n, R, 2)
+        prev = r.prev
+        r.prev = pts
+        if not np.count_nonzero(side != r.conf) and not np.count_nonzero(r.pending):
+            return  # every track on the settled side of every line, as in the last frame
+        # a run: frames in a row on one side other than the settled one; neutral frames
+        # (anchors on the line or split across it) neither count nor break it
         seen = side != 0
-        new_run = seen & (side != run_side)
-        run_len = np.where(new_run, 1, run_len + seen)
-        run_side = np.where(new_run, side, run_side)
-        np.copyto(flts[..., 2:], ref, where=new_run[..., None])
-        settle = seen & (run_len >= self._min_frames)  # this frame completes a run on `side`
-        crossed = settle & (conf == -side)
-        if crossed.any():
-            last_old = flts[..., :2].copy()
+        conf = r.conf
+        on = (side == conf) & seen
+        off = seen & ~on
+        same = side == r.run_side
+        run = np.where(off, np.where(same, r.run + 1, 1), np.where(on, 0, r.run))
+        r.run_side = np.where(off, side, np.where(on, 0, r.run_side))
+        r.run = run
+        ref = pts[:, self._ref_of]  # (n, L, 2)
+        started = off & ~same
+        if np.count_nonzero(started):
+            r.run_start[started] = ref[started]
+        leaving = r.was_on & ~on  # the last position on the settled side was last frame's
+        if np.count_nonzero(leaving):
+            r.last_old[leaving] = prev[:, self._ref_of][leaving]
+        settle = off & (run >= self._min_frames)
+        crossed = settle & (conf != 0)
         conf = np.where(settle, side, conf)
-        np.copyto(flts[..., :2], ref, where=(seen & (side == conf))[..., None])
-        ints[..., _CONF] = conf
-        ints[..., _RUN_SIDE] = run_side
-        ints[..., _RUN_LEN] = run_len
-        if crossed.any():
-            r_idx, l_idx = np.nonzero(crossed)
-            hit, _, _ = segment_intersection(
-                last_old[r_idx, l_idx], flts[r_idx, l_idx, 2:], self._ends[l_idx, 0],
-                self._ends[l_idx, 1])
-            for r, ln_i, ok in zip(r_idx.tolist(), l_idx.tolist(), hit.tolist(), strict=True):
-                line = self.lines[ln_i]
-                cls = int(class_id[r])
-                if not ok or (line.classes is not None and cls not in line.classes):
+        r.conf = conf
+        now_on = (side == conf) & seen
+        r.was_on = now_on
+        r.pending = ~now_on.all(axis=1)
+        if np.count_nonzero(crossed):
+            self._count(r, crossed, side, ids, class_id, score, xyxy, frame, events)
+
+    def _count(self, r: Any, crossed: np.ndarray, side: np.ndarray, ids: np.ndarray,
+               class_id: np.ndarray, score: np.ndarray, xyxy: np.ndarray, frame: Frame,
+               events: list[Event]) -> None:
+        """Check the candidate crossings against the segments; count and emit the real ones."""
+        r_idx, l_idx = np.nonzero(crossed)
+        hit, _, _ = segment_intersection(r.last_old[r_idx, l_idx], r.run_start[r_idx, l_idx],
+                                         self._ends[l_idx, 0], self._ends[l_idx, 1])
+        for row, k, ok in zip(r_idx.tolist(), l_idx.tolist(), hit.tolist(), strict=True):
+            line = self.lines[k]
+            cls = int(class_id[row])
+            if not ok or (line.classes is not None and cls not in line.classes):
+                continue
+            if line.once_per_track:
+                if r.counted[row, k]:
                     continue
-                if line.once_per_track:
-                    if ints[r, ln_i, _COUNTED]:
-                        continue
-                    ints[r, ln_i, _COUNTED] = 1
-                direction = line.directions[0] if side[r, ln_i] > 0 else line.directions[1]
-                per = self.counts[line.name][direction]
-                per[cls] = per.get(cls, 0) + 1
-                self._dirty = True
-                events.append(Event(
-                    "line_cross", frame.index, float(frame.timestamp), int(ids[r]),
-                    {"line": line.name, "direction": direction, "class_id": cls,
-                     "score": round(float(score[r]), 4), "box": box_list(boxes[r])},
-                    phase="instant"))
-        st.ints[s] = ints
-        st.floats[s] = flts
+                r.counted[row, k] = True
+            direction = line.directions[0] if side[row, k] > 0 else line.directions[1]
+            per = self.counts[line.name][direction]
+            per[cls] = per.get(cls, 0) + 1
+            self._dirty = True
+            events.append(Event(
+                "line_cross", frame.index, float(frame.timestamp), int(ids[row]),
+                {"line": line.name, "direction": direction, "class_id": cls,
+                 "score": round(float(score[row]), 4), "box": box_list(xyxy[row])},
+                phase="instant"))
 
     def finish(self, frame: Frame | None) -> list[Event]:
         """End of stream: crossings are instants, so nothing is owed; the state is cleared."""

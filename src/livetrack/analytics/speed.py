@@ -54,6 +54,7 @@ __all__ = ["Calibration", "SpeedAnalytics", "SpeedConfig", "SpeedLimit", "homogr
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
 _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
 _MS_TO_KMH = 3.6
+_REBASE_S = 600.0  # a track's time origin moves to now when it is older than this
 
 
 def _quad(points: object, what: str, name: str) -> np.ndarray:
@@ -141,6 +142,8 @@ class Calibration:
     ----------
     matrix : np.ndarray
         The 3x3 float64 homography from pixels to metres.
+    area : PolygonSet
+        The calibrated quadrilateral (image points).
 
     Raises
     ------
@@ -185,7 +188,7 @@ class Calibration:
         object.__setattr__(self, "image_points", tuple(map(tuple, img.tolist())))
         object.__setattr__(self, "world_points", tuple(map(tuple, world.tolist())))
         object.__setattr__(self, "matrix", h)
-        object.__setattr__(self, "_area", PolygonSet([img]))
+        object.__setattr__(self, "area", PolygonSet([img]))
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """``(N, 2)`` ground-plane metres of ``(N, 2)`` image points (pixels)."""
@@ -196,7 +199,7 @@ class Calibration:
 
     def covers(self, points: np.ndarray) -> np.ndarray:
         """``(N,)`` bool: which image points lie in the calibrated area (edges included)."""
-        return self._area.contains(points)[:, 0]
+        return self.area.contains(points)[:, 0]
 
 
 @dataclass(frozen=True)
@@ -343,20 +346,41 @@ class SpeedAnalytics:
                           if own_zones and not self._relative else None)
         k = config.max_samples
         self.state = SlotState({
-            "buf": ((k, 3), np.float64, -math.inf),  # t, X, Y; t = -inf: no sample
-            "head": ((), np.int64, 0),
-            "stats": ((3,), np.float64, 0.0),  # sum of speeds, number of speeds, max
+            "first_t": ((), np.float64, math.inf),  # first sample since it is in the area
+            "ssum": ((), np.float64, 0.0),  # sum, number and maximum of its speeds
+            "scount": ((), np.int64, 0),
+            "smax": ((), np.float64, 0.0),
             "speeding": ((nl,), bool, False),
             "since": ((nl,), np.float64, 0.0),
             "top": ((nl,), np.float64, 0.0),
-            "box": ((4,), np.float64, 0.0),
-            "score": ((), np.float64, 0.0),
-            "cls": ((), np.int64, 0),
+            "box": ((4,), np.float32, 0.0),
+            "score": ((), np.float32, 0.0),
+            "cls": ((), np.int32, 0),
             "last": ((2,), np.float64, math.nan),  # last speed, heading
+        }, shared={
+            # the least-squares terms outer([1, t], [1, t, X, Y]) of each track's sample in
+            # each frame of the window (t from a common origin), and their sums
+            "ring": ((k, 2, 4), np.float64, 0.0),
+            "sums": ((2, 4), np.float64, 0.0),
         })
+        self._k = k
+        self._ring_t = np.zeros(k)  # the frames in the window: their times ...
+        self._head = 0  # ... the next one to write ...
+        self._frames = 0  # ... and how many there are
+        self._origin: float | None = None  # the common time origin of the terms
+        # box -> homogeneous ground point: H @ (bottom centre, 1)
+        h = self.calibration.matrix
+        bottom = np.array([[0.5, 0.0], [0.0, 0.0], [0.5, 0.0], [0.0, 1.0]])
+        self._to_plane = bottom @ h[:, :2].T  # (4, 3)
+        self._plane_off = h[:, 2].copy()
+        self._covers = self.calibration.area.bind(AnchorSet(["bottom_center"]))
 
     def update(self, result: FrameResult) -> list[Event]:
         """Add this frame's ground points; the speeding events that fired.
+
+        The window is a ring of the last frames shared by all tracks: each holds every
+        track's least-squares terms (zero for a track absent from it), so dropping the oldest
+        frame is one subtraction for all tracks.
 
         Parameters
         ----------
@@ -375,9 +399,13 @@ class SpeedAnalytics:
         if len(tracks):
             code = tracks.state
             live = (code == _TRACKING) | (code == _RECOVERY)
-            if live.any():
-                rows = None if live.all() else np.flatnonzero(live)
-                per_track = self._step(tracks, rows, result, events)
+            if live.all():
+                per_track = self._step(tracks.id.tolist(), tracks.xyxy, tracks.score,
+                                       tracks.class_id, result, events)
+            elif live.any():
+                rows = np.flatnonzero(live)
+                per_track = self._step(tracks.id[rows].tolist(), tracks.xyxy[rows],
+                                       tracks.score[rows], tracks.class_id[rows], result, events)
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 slot = self.state.find(e.track_id)
@@ -388,72 +416,88 @@ class SpeedAnalytics:
         result.extras["speed"] = per_track
         return events
 
-    def _step(self, tracks: Any, rows: np.ndarray | None, result: FrameResult,
-              events: list[Event]) -> dict[int, dict[str, float | None]]:
+    def _step(self, ids: list[int], xyxy: np.ndarray, score: np.ndarray, cls: np.ndarray,
+              result: FrameResult, events: list[Event]) -> dict[int, dict[str, float | None]]:
         cfg = self.config
         st = self.state
-        frame = result.frame
-        t = float(frame.timestamp)
-        if rows is None:
-            ids, xyxy, score, cls = tracks.id, tracks.xyxy, tracks.score, tracks.class_id
-        else:
-            ids, xyxy = tracks.id[rows], tracks.xyxy[rows]
-            score, cls = tracks.score[rows], tracks.class_id[rows]
-        id_list = ids.tolist()
-        s = st.slots(id_list)
-        boxes = xyxy.astype(np.float64)
-        ground = np.empty((len(boxes), 2))
-        ground[:, 0] = 0.5 * (boxes[:, 0] + boxes[:, 2])
-        ground[:, 1] = boxes[:, 3]
-        covered = self.calibration.covers(ground)
-        world = self.calibration.to_world(ground)
-        k = cfg.max_samples
-        head = st.head[s]
-        sample = np.empty((len(s), 3))
-        sample[:, 0] = np.where(covered, t, -math.inf)
-        sample[:, 1:] = world
-        st.buf[s, head % k] = sample
-        st.head[s] = head + 1
-        buf = st.buf[s]  # (n, k, 3)
-        m = buf[..., 0] >= t - cfg.window_s - 1e-9
-        tt = np.where(m, buf[..., 0] - t, 0.0)
-        xy = np.where(m[..., None], buf[..., 1:] - world[:, None], 0.0)
-        cnt = m.sum(axis=1)
-        st_ = tt.sum(axis=1)
-        stt = np.einsum("nk,nk->n", tt, tt)
-        sx = xy.sum(axis=1)
-        stx = np.einsum("nk,nkc->nc", tt, xy)
-        den = cnt * stt - st_ * st_
-        ok = covered & (cnt >= 2) & (-tt.min(axis=1) >= cfg.min_span_s - 1e-9) & (den > 0)
-        den = np.where(ok, den, 1.0)
-        v = (cnt[:, None] * stx - st_[:, None] * sx) / den[:, None]  # m/s
+        t = float(result.frame.timestamp)
+        r = st.rows_for(ids)
+        s = r.slots
+        x = np.asarray(xyxy, np.float64)
+        covered = self._covers(x)[:, 0, 0]
+        q = x @ self._to_plane + self._plane_off
+        # the window: drop the frames older than window_s (and the oldest when it is full)
+        if self._origin is None or t - self._origin > _REBASE_S:
+            self._rebase(t)
+        k = self._k
+        cut = t - cfg.window_s - 1e-9
+        while self._frames and (self._frames == k
+                                or self._ring_t[(self._head - self._frames) % k] < cut):
+            st.sums -= st.ring[:, (self._head - self._frames) % k]
+            self._frames -= 1
+        p = np.empty((len(x), 4))
+        p[:, 0] = covered  # points outside the calibrated area add nothing
+        p[:, 1] = (t - self._origin) * covered
+        p[:, 2:] = q[:, :2] / q[:, 2:]
+        terms = p[:, :2, None] * p[:, None, :]  # (n, 2, 4): 1, t, X, Y and t, t^2, tX, tY
+        h = self._head
+        st.ring[:, h] = 0.0
+        st.ring[s, h] = terms
+        self._ring_t[h] = t
+        self._head = (h + 1) % k
+        self._frames += 1
+        sums = st.sums[s] + terms
+        st.sums[s] = sums
+        # the least-squares slope of X and Y against t over the window
+        cnt, sx = sums[:, 0, 0], sums[:, 0, 1]
+        den = cnt * sums[:, 1, 1] - sx * sx
+        first = np.where(covered, np.minimum(r.first_t, t), math.inf)
+        r.first_t = first
+        oldest = self._ring_t[(self._head - self._frames) % k]
+        ok = (t - np.maximum(first, oldest) >= cfg.min_span_s - 1e-9) & (den > 1e-12)
+        v = (cnt[:, None] * sums[:, 1, 2:] - sx[:, None] * sums[:, 0, 2:]) / np.where(ok, den, 1.0)[:, None]
         kmh = np.minimum(_MS_TO_KMH * np.hypot(v[:, 0], v[:, 1]), cfg.max_kmh)
-        heading = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 360.0
-        stats = st.stats[s]
-        stats[:, 0] += np.where(ok, kmh, 0.0)
-        stats[:, 1] += ok
-        stats[:, 2] = np.where(ok, np.maximum(stats[:, 2], kmh), stats[:, 2])
-        st.stats[s] = stats
-        st.box[s] = boxes
-        st.score[s] = score
-        st.cls[s] = cls
-        if len(self.limits):
-            self._speeding(s, id_list, boxes, score, cls, ok, kmh, heading, result, events)
+        heading = np.round(np.degrees(np.arctan2(v[:, 1], v[:, 0])), 6) % 360.0
+        used = kmh * ok
+        r.ssum = r.ssum + used
+        r.scount = r.scount + ok
+        r.smax = np.maximum(r.smax, used)
+        r.box = xyxy
+        r.score = score
+        r.cls = cls
         has_heading = ok & (kmh >= cfg.heading_min_kmh)
-        mean = np.where(stats[:, 1] > 0, stats[:, 0] / np.maximum(stats[:, 1], 1), np.nan)
-        top = np.where(stats[:, 1] > 0, stats[:, 2], np.nan)
+        if self.limits:
+            self._speeding(r, ids, xyxy, ok, kmh, heading, has_heading, result, events)
+        counted = r.scount > 0
+        mean = r.ssum / np.maximum(r.scount, 1)
         return {
-            tid: {"speed_kmh": c if o else None, "mean_kmh": a if a == a else None,
-                  "max_kmh": x if x == x else None, "heading_deg": h if hh else None}
-            for tid, o, c, a, x, h, hh in zip(
-                id_list, ok.tolist(), kmh.tolist(), mean.tolist(), top.tolist(),
-                heading.tolist(), has_heading.tolist(), strict=True)
+            tid: {"speed_kmh": c if o else None, "mean_kmh": a if m else None,
+                  "max_kmh": mx if m else None, "heading_deg": hd if hh else None}
+            for tid, o, c, m, a, mx, hd, hh in zip(
+                ids, ok.tolist(), kmh.tolist(), counted.tolist(), mean.tolist(),
+                r.smax.tolist(), heading.tolist(), has_heading.tolist(), strict=True)
         }
 
-    def _in_zones(self, s: np.ndarray, id_list: list[int], boxes: np.ndarray,
-                  result: FrameResult) -> np.ndarray:
+    def _rebase(self, t: float) -> None:
+        """Move the common time origin of the terms to ``t`` (keeps the sums well conditioned).
+
+        With ``t' = t - d`` the terms ``[1, t, X, Y; t, t^2, tX, tY]`` change linearly, so the
+        stored terms and their sums are shifted in place.
+        """
+        if self._origin is not None:
+            d = t - self._origin
+            st = self.state
+            for a in (st.ring, st.sums):
+                one, tt = a[..., 0, 0].copy(), a[..., 0, 1].copy()
+                a[..., 1, 1] += -2 * d * tt + d * d * one  # t'^2
+                a[..., 1, 2:] -= d * a[..., 0, 2:]  # t' X, t' Y
+                a[..., 0, 1] = tt - d * one  # t'
+                a[..., 1, 0] = a[..., 0, 1]
+        self._origin = t
+
+    def _in_zones(self, id_list: list[int], boxes: np.ndarray, result: FrameResult) -> np.ndarray:
         """``(n, L)`` bool: track in the zone of each limit."""
-        inside = np.zeros((len(s), len(self.limits)), bool)
+        inside = np.zeros((len(id_list), len(self.limits)), bool)
         if self._own:
             size = result.frame.size
             if self._relative and size != self._size:
@@ -481,41 +525,41 @@ class SpeedAnalytics:
                 inside[:, k] = [tid in members for tid in id_list]
         return inside
 
-    def _speeding(self, s: np.ndarray, id_list: list[int], boxes: np.ndarray, score: np.ndarray,
-                  cls: np.ndarray, ok: np.ndarray, kmh: np.ndarray, heading: np.ndarray,
+    def _speeding(self, r: Any, ids: list[int], xyxy: np.ndarray, ok: np.ndarray,
+                  kmh: np.ndarray, heading: np.ndarray, has_heading: np.ndarray,
                   result: FrameResult, events: list[Event]) -> None:
-        st = self.state
         frame = result.frame
         t = float(frame.timestamp)
-        inside = self._in_zones(s, id_list, boxes, result)
-        active = st.speeding[s]
+        inside = self._in_zones(ids, xyxy, result)
+        active = r.speeding
         fast = ok[:, None] & (kmh[:, None] > self._limit)
         start = inside & fast & ~active
         slow = ok[:, None] & (kmh[:, None] < self._limit - self.config.release_kmh)
         stop = active & (~inside | ~ok[:, None] | slow)
-        top = st.top[s]
-        np.copyto(top, np.maximum(top, kmh[:, None]), where=active & ok[:, None])
-        st.top[s] = top
-        last = np.empty((len(s), 2))
+        r.top = np.where(active & ok[:, None], np.maximum(r.top, kmh[:, None]), r.top)
+        last = np.empty((len(ids), 2))
         last[:, 0] = np.where(ok, kmh, np.nan)
-        last[:, 1] = np.where(ok & (kmh >= self.config.heading_min_kmh), heading, np.nan)
-        st.last[s] = last
+        last[:, 1] = np.where(has_heading, heading, np.nan)
+        r.last = last
         if not (start.any() or stop.any()):
             return
-        for r, k in zip(*np.nonzero(stop), strict=True):
-            reason = "left_zone" if not inside[r, k] else "no_speed" if not ok[r] else "slowed"
-            self._end(int(s[r]), int(k), frame, reason, events)
-        for r, k in zip(*np.nonzero(start), strict=True):
-            slot = int(s[r])
+        st = self.state
+        slots = r.slots
+        st.flush()  # the events below read and write through slots
+        for row, k in zip(*np.nonzero(stop), strict=True):
+            reason = "left_zone" if not inside[row, k] else "no_speed" if not ok[row] else "slowed"
+            self._end(int(slots[row]), int(k), frame, reason, events)
+        for row, k in zip(*np.nonzero(start), strict=True):
+            slot = int(slots[row])
             st.speeding[slot, k] = True
             st.since[slot, k] = t
-            st.top[slot, k] = kmh[r]
+            st.top[slot, k] = kmh[row]
             lim = self.limits[k]
             events.append(Event(
-                "speeding", frame.index, t, id_list[r],
-                {"zone": lim.zone_name, "class_id": int(cls[r]),
-                 "score": round(float(score[r]), 4), "box": box_list(boxes[r]),
-                 "speed_kmh": round(float(kmh[r]), 3), "heading_deg": _opt(last[r, 1]),
+                "speeding", frame.index, t, ids[row],
+                {"zone": lim.zone_name, "class_id": int(st.cls[slot]),
+                 "score": round(float(st.score[slot]), 4), "box": box_list(xyxy[row]),
+                 "speed_kmh": round(float(kmh[row]), 3), "heading_deg": _opt(last[row, 1]),
                  "limit_kmh": float(lim.limit_kmh)},
                 phase="start"))
 

@@ -55,7 +55,6 @@ __all__ = ["StationaryAnalytics", "StationaryConfig"]
 
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
 _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
-_SINCE, _LAST_SEEN = range(2)
 
 
 def _positive(value: Any, name: str, zero_ok: bool = False) -> float:
@@ -171,13 +170,16 @@ class StationaryAnalytics:
         self._ratio = config.release_tolerance / config.tolerance
         self._classes = None if config.classes is None else np.array(config.classes, np.int64)
         self.state = SlotState({
-            "ref": ((4,), np.float64, 0.0),
-            "tol": ((4,), np.float64, 0.0),
-            "times": ((2,), np.float64, -math.inf),
+            "ref": ((4,), np.float64, 0.0),  # reference box of the still period
+            "tol": ((4,), np.float64, 0.0),  # its tolerance in pixels ...
+            "rtol": ((4,), np.float64, 0.0),  # ... and its release tolerance
+            "since": ((), np.float64, 0.0),  # first frame of the still period
+            "start_at": ((), np.float64, math.inf),  # when it becomes stationary
+            "last_seen": ((), np.float64, -math.inf),
             "still": ((), bool, False),
-            "box": ((4,), np.float64, 0.0),
-            "score": ((), np.float64, 0.0),
-            "cls": ((), np.int64, 0),
+            "box": ((4,), np.float32, 0.0),
+            "score": ((), np.float32, 0.0),
+            "cls": ((), np.int32, 0),
         })
         self.stationary_ids: set[int] = set()
         self._ids_snapshot: list[int] = []
@@ -197,28 +199,34 @@ class StationaryAnalytics:
         """
         frame = result.frame
         t = float(frame.timestamp)
-        cfg = self.config
         st = self.state
         events: list[Event] = []
-        if self.stationary_ids:  # unseen for too long: end
-            live = st.live()
-            lost = live[st.still[live] & (t - st.times[live, _LAST_SEEN] > cfg.max_gap_s)]
-            for slot in lost.tolist():
-                self._end(slot, frame, "unseen", events)
         tracks = result.tracks
         n_moving = 0
+        ids: list[int] = []
         if len(tracks):
             code = tracks.state
             observed = code == _TRACKING
             if self._classes is not None:
                 observed &= np.isin(tracks.class_id, self._classes)
-            if observed.any():
-                rows = None if observed.all() else np.flatnonzero(observed)
-                n_moving += self._step(tracks, rows, frame, t, events)
+            if observed.all():
+                ids = tracks.id.tolist()
+                n_moving += self._step(ids, tracks.xyxy, tracks.score, tracks.class_id, frame, t,
+                                       events)
+            elif observed.any():
+                rows = np.flatnonzero(observed)
+                ids = tracks.id[rows].tolist()
+                n_moving += self._step(ids, tracks.xyxy[rows], tracks.score[rows],
+                                       tracks.class_id[rows], frame, t, events)
             coasting = code == _RECOVERY
             if coasting.any():
                 n_moving += sum(1 for tid in tracks.id[coasting].tolist()
                                 if tid not in self.stationary_ids)
+        if self.stationary_ids:  # stationary but unobserved for too long: end
+            for tid in sorted(self.stationary_ids.difference(ids)):
+                slot = st.find(tid)
+                if slot is not None and t - st.last_seen[slot] > self.config.max_gap_s:
+                    self._end(slot, frame, "unseen", events)
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 slot = st.find(e.track_id)
@@ -232,64 +240,71 @@ class StationaryAnalytics:
                                        "moving": n_moving, "ids": self._ids_snapshot}
         return events
 
-    def _step(self, tracks: Any, rows: np.ndarray | None, frame: Frame, t: float,
-              events: list[Event]) -> int:
+    def _step(self, ids: list[int], xyxy: np.ndarray, score: np.ndarray, cls: np.ndarray,
+              frame: Frame, t: float, events: list[Event]) -> int:
         """Update the observed tracks; the number of them that are not stationary."""
         cfg = self.config
-        st = self.state
-        if rows is None:
-            ids, xyxy, score, cls = tracks.id, tracks.xyxy, tracks.score, tracks.class_id
+        r = self.state.rows_for(ids)
+        still = r.still
+        # beyond the period's tolerance (the release tolerance once stationary) on any side
+        limit = np.where(still[:, None], r.rtol, r.tol)
+        beyond = (np.abs(xyxy - r.ref) > limit).view(np.uint32)[:, 0] != 0
+        gap = t - r.last_seen > cfg.max_gap_s  # seen again after too long: a new period
+        restart = beyond | gap
+        if not np.count_nonzero(restart):
+            restart = None
         else:
-            ids, xyxy = tracks.id[rows], tracks.xyxy[rows]
-            score, cls = tracks.score[rows], tracks.class_id[rows]
-        s = st.slots(ids.tolist())
-        boxes = xyxy.astype(np.float64)
-        times = st.times[s]
-        ref, tol = st.ref[s], st.tol[s]
-        still = st.still[s]
-        dev = np.abs(boxes - ref)
-        within = (dev <= tol).all(axis=1)
-        moved = still & ~(dev <= tol * self._ratio).all(axis=1)
-        restart = (t - times[:, _LAST_SEEN] > cfg.max_gap_s) | (~still & ~within) | moved
-        if moved.any():  # end before the new period overwrites the reference
-            for r in np.flatnonzero(moved).tolist():
-                self._end(int(s[r]), frame, "moved", events)
-        if restart.any():
-            ref[restart] = boxes[restart]
-            wh = boxes[restart, 2:] - boxes[restart, :2]
-            tol[restart] = np.maximum(cfg.tolerance * np.concatenate([wh, wh], axis=1),
-                                      cfg.min_tolerance_px)
-            times[restart, _SINCE] = t
-            st.ref[s] = ref
-            st.tol[s] = tol
-        still = still & ~moved
-        start = ~still & (t - times[:, _SINCE] >= cfg.seconds)
-        times[:, _LAST_SEEN] = t
-        st.times[s] = times
-        st.box[s] = boxes
-        st.score[s] = score
-        st.cls[s] = cls
-        if start.any():
-            st.still[s] = still | start
-            for r in np.flatnonzero(start).tolist():
-                tid = int(ids[r])
+            moved = still & restart
+            if np.count_nonzero(moved):  # end before the new period replaces the reference
+                for row in np.flatnonzero(moved).tolist():
+                    self._end_row(r, row, frame, "unseen" if gap[row] else "moved", events)
+                still = still & ~moved
+                r.still = still
+        if restart is not None:
+            boxes = xyxy[restart]
+            wh = boxes[:, 2:] - boxes[:, :2]
+            tol = np.maximum(cfg.tolerance * np.concatenate([wh, wh], axis=1), cfg.min_tolerance_px)
+            r.ref[restart] = boxes
+            r.tol[restart] = tol
+            r.rtol[restart] = tol * self._ratio
+            r.since[restart] = t
+            r.start_at[restart] = t + cfg.seconds
+        r.last_seen.fill(t)
+        r.box = xyxy
+        r.score = score
+        r.cls = cls
+        start = r.start_at <= t
+        if np.count_nonzero(start):
+            r.start_at[start] = math.inf
+            r.still = still | start
+            for row in np.flatnonzero(start).tolist():
+                tid = ids[row]
                 self.stationary_ids.add(tid)
                 events.append(Event(
                     "stationary", frame.index, t, tid,
-                    {"class_id": int(cls[r]), "score": round(float(score[r]), 4),
-                     "box": box_list(boxes[r]), "duration_s": round(t - times[r, _SINCE], 6)},
+                    {"class_id": int(cls[row]), "score": round(float(score[row]), 4),
+                     "box": box_list(xyxy[row]), "duration_s": round(t - r.since[row], 6)},
                     phase="start"))
-            still = still | start
-        elif moved.any():
-            st.still[s] = still
-        return int(len(s) - still.sum())
+            still = r.still
+        return len(ids) - int(np.count_nonzero(still))
+
+    def _end_row(self, r: Any, row: int, frame: Frame, reason: str, events: list[Event]) -> None:
+        """End a stationary track of the working set (its box and times from last frame)."""
+        tid = r.ids[row]
+        self.stationary_ids.discard(tid)
+        events.append(Event(
+            "stationary", frame.index, float(frame.timestamp), tid,
+            {"class_id": int(r.cls[row]), "score": round(float(r.score[row]), 4),
+             "box": box_list(r.box[row]),
+             "duration_s": round(float(r.last_seen[row] - r.since[row]), 6), "reason": reason},
+            phase="end"))
 
     def _end(self, slot: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
         st = self.state
         tid = int(st.ids[slot])
         st.still[slot] = False
         self.stationary_ids.discard(tid)
-        since, last = st.times[slot]
+        since, last = st.since[slot], st.last_seen[slot]
         events.append(Event(
             "stationary", frame.index if frame is not None else -1,
             float(frame.timestamp) if frame is not None else 0.0, tid,

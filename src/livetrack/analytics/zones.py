@@ -24,7 +24,8 @@ interact):
 - A track that is not reported in a frame keeps its state and its counters (an occlusion
   is not an exit); a ``track_ended`` event, or :meth:`ZoneAnalytics.finish` at the end of
   the stream, closes its open visits: ``zone_exit`` with ``reason`` ``"track_ended"`` or
-  ``"end_of_stream"`` and ``dwell_s`` up to the last frame it was seen inside.
+  ``"end_of_stream"`` and ``dwell_s`` up to the last frame it was seen (or, if it was
+  already outside for fewer than ``exit_delay`` frames, to the first of those frames).
 - **Loitering** (``loitering`` start) fires on the first frame, inside, at which the dwell
   reaches the zone's ``loiter_s`` for the track's class; it stays open while the track
   stays (standing still included) and ends (``loitering`` end, just before its
@@ -63,9 +64,6 @@ __all__ = ["Zone", "ZoneAnalytics"]
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
 _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
 
-# packed per-(slot, zone) state: ints and floats
-_INSIDE, _IN_RUN, _OUT_RUN, _LOITER, _EVER = range(5)
-_IN_T, _OUT_T, _ENTER_T, _LAST_IN_T = range(4)
 
 
 def _count(value: Any, name: str, zone: str, low: int) -> int:
@@ -248,17 +246,26 @@ class ZoneAnalytics:
         self._area_filter = bool((self._min_area > 0).any() or np.isfinite(self._max_area).any())
         self._score_filter = bool((self._min_score > 0).any())
         self._class_filter = any(z.classes is not None for z in zones)
+        self._loiter = any(z.loiter_s is not None for z in zones)
         self._relative = any(z.units == "fractions" for z in zones)
         self._size: tuple[int, int] | None = None
-        self._polygons = None if self._relative else PolygonSet([z.pixels((1, 1)) for z in zones])
+        self._one_delay = bool((self._inertia == self._exit_delay).all())
+        if not self._relative:
+            self._bind((1, 1))
         self.state = SlotState({
-            "ints": ((nz, 5), np.int32, 0),
-            "floats": ((nz, 4), np.float64, 0.0),
+            "inside": ((nz,), bool, False),
+            "pending": ((nz,), np.int32, 0),  # consecutive frames against the state
+            "change_t": ((nz,), np.float64, 0.0),  # timestamp of the first of them
+            "enter_t": ((nz,), np.float64, 0.0),
+            "loiter_at": ((nz,), np.float64, math.inf),  # when loitering starts
+            "loitering": ((nz,), bool, False),
+            "ever": ((nz,), bool, False),
             "cls": ((), np.int64, np.iinfo(np.int64).min),  # class the caches below were made for
             "class_ok": ((nz,), bool, True),
-            "loiter_thr": ((nz,), np.float64, math.inf),
-            "box": ((4,), np.float64, 0.0),
-            "score": ((), np.float64, 0.0),
+            "thr": ((nz,), np.float64, math.inf),  # loitering threshold of the class
+            "box": ((4,), np.float32, 0.0),
+            "score": ((), np.float32, 0.0),
+            "last_seen": ((), np.float64, 0.0),
         })
         self.members: dict[str, dict[int, int]] = {n: {} for n in self.names}
         self._loitering: dict[str, set[int]] = {n: set() for n in self.names}
@@ -285,8 +292,7 @@ class ZoneAnalytics:
         tracks = result.tracks
         if len(tracks):
             if self._relative and frame.size != self._size:
-                self._size = frame.size
-                self._polygons = PolygonSet([z.pixels(frame.size) for z in self.zones])
+                self._bind(frame.size)
             state = tracks.state
             live = (state == _TRACKING) | (state == _RECOVERY)
             if live.all():
@@ -303,70 +309,74 @@ class ZoneAnalytics:
 
     def _step(self, ids: np.ndarray, xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
               frame: Frame, t: float, events: list[Event]) -> None:
-        st = self.state
-        s = st.slots(ids.tolist())
-        boxes = xyxy.astype(np.float64)
-        stale = st.cls[s] != class_id
+        r = self.state.rows_for(ids.tolist())
+        stale = r.cls != class_id
         if stale.any():
-            self._class_caches(s[stale], class_id[stale])
-        pts = self._anchors.points(boxes)
-        n = len(boxes)
+            self._class_caches(r, np.flatnonzero(stale), class_id)
+        each = self._test(xyxy)  # (n, U, Z)
         if self._anchors.single:
-            geom = self._polygons.contains(pts[:, 0])
+            geom = each[:, 0]
         else:
-            each = self._polygons.contains(pts.reshape(-1, 2)).reshape(n, len(self._anchors.used), -1)
             geom = (each | ~self._anchors.required).all(axis=1)
-        ints = st.ints[s]
-        flts = st.floats[s]
-        inside = ints[..., _INSIDE].astype(bool)
-        ok = st.class_ok[s] if self._class_filter else None
-        if self._area_filter:
-            area = ((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]))[:, None]
-            fit = (area >= self._min_area) & (area <= self._max_area)
-            ok = fit if ok is None else ok & fit
-        if self._score_filter:
-            fit = score.astype(np.float64)[:, None] >= self._min_score
-            ok = fit if ok is None else ok & fit
-        hit = geom if ok is None else geom & (ok | inside)
-        in_run = np.where(hit & ~inside, ints[..., _IN_RUN] + 1, 0)
-        out_run = np.where(inside & ~hit, ints[..., _OUT_RUN] + 1, 0)
-        np.copyto(flts[..., _IN_T], t, where=in_run == 1)
-        np.copyto(flts[..., _OUT_T], t, where=out_run == 1)
-        enter = in_run >= self._inertia
-        leave = out_run >= self._exit_delay
-        now_in = (inside | enter) & ~leave
-        np.copyto(flts[..., _ENTER_T], flts[..., _IN_T], where=enter)
-        np.copyto(flts[..., _LAST_IN_T], t, where=now_in & hit)
-        was_loiter = ints[..., _LOITER].astype(bool)
-        loiter = now_in & ~was_loiter & (t - flts[..., _ENTER_T] >= st.loiter_thr[s])
-        fired = enter | leave | loiter
-        in_run[enter] = 0
-        out_run[leave] = 0
-        ints[..., _IN_RUN] = in_run
-        ints[..., _OUT_RUN] = out_run
-        ints[..., _INSIDE] = now_in
-        ints[..., _LOITER] = (was_loiter | loiter) & now_in
-        ever_before = ints[..., _EVER].copy() if fired.any() else None
-        ints[..., _EVER] |= enter
-        st.ints[s] = ints
-        st.floats[s] = flts
-        st.box[s] = boxes
-        st.score[s] = score
-        if ever_before is None:
-            return
-        rows = np.flatnonzero(fired.any(axis=1))
-        for r in rows.tolist():
-            tid = int(ids[r])
-            cls = int(class_id[r])
-            box = box_list(boxes[r])
-            sc = round(float(score[r]), 4)
-            cur = [self.names[z] for z in np.flatnonzero(inside[r])]
-            ever = [self.names[z] for z in np.flatnonzero(ever_before[r])]
-            for z in np.flatnonzero(fired[r]).tolist():
+        inside = r.inside
+        hit = geom
+        if self._class_filter or self._area_filter or self._score_filter:
+            ok = r.class_ok
+            if self._area_filter:
+                area = ((xyxy[:, 2] - xyxy[:, 0]) * (xyxy[:, 3] - xyxy[:, 1]))[:, None]
+                ok = ok & (area >= self._min_area) & (area <= self._max_area)
+            if self._score_filter:
+                ok = ok & (score[:, None] >= self._min_score)
+            hit = geom & (ok | inside)  # the filters gate entry only
+        pending = (r.pending + 1) * (hit != inside)
+        r.change_t[pending == 1] = t
+        if self._one_delay:
+            toggled = pending >= self._inertia
+        else:
+            toggled = pending >= np.where(inside, self._exit_delay, self._inertia)
+        r.pending = pending
+        r.box = xyxy
+        r.score = score
+        r.last_seen.fill(t)
+        fire = np.count_nonzero(toggled)
+        if self._loiter and not fire:
+            fire = np.count_nonzero(r.loiter_at <= t)
+        if fire:
+            self._fire(r, toggled, ids, class_id, score, xyxy, frame, t, events)
+
+    def _fire(self, r: Any, toggled: np.ndarray, ids: np.ndarray, class_id: np.ndarray,
+              score: np.ndarray, xyxy: np.ndarray, frame: Frame, t: float,
+              events: list[Event]) -> None:
+        """Apply this frame's entries, exits and loitering starts, and emit their events."""
+        inside = r.inside
+        enter = toggled & ~inside
+        leave = toggled & inside
+        r.pending[toggled] = 0
+        enter_before = r.enter_t
+        r.enter_t = np.where(enter, r.change_t, enter_before)
+        loiter_at = np.where(enter, r.change_t + r.thr, r.loiter_at)
+        loiter_at[leave] = math.inf
+        now_in = inside ^ toggled
+        loit = (loiter_at <= t) & now_in
+        loiter_at[loit] = math.inf
+        r.loiter_at = loiter_at
+        was_loit = r.loitering
+        r.loitering = (was_loit | loit) & now_in
+        ever_before = r.ever
+        r.ever = ever_before | enter
+        r.inside = now_in
+        fired = enter | leave | loit
+        for row in np.flatnonzero(fired.any(axis=1)).tolist():
+            tid = int(ids[row])
+            cls = int(class_id[row])
+            box = box_list(xyxy[row])
+            sc = round(float(score[row]), 4)
+            cur = [self.names[z] for z in np.flatnonzero(inside[row])]
+            ever = [self.names[z] for z in np.flatnonzero(ever_before[row])]
+            for z in np.flatnonzero(fired[row]).tolist():
                 name = self.names[z]
-                f = flts[r, z]
                 base = {"zone": name, "class_id": cls, "score": sc, "box": box}
-                if enter[r, z]:
+                if enter[row, z]:
                     before = _where(cur, ever)
                     cur = self._ordered([*cur, name])
                     ever = ever if name in ever else self._ordered([*ever, name])
@@ -375,17 +385,17 @@ class ZoneAnalytics:
                     events.append(Event("zone_enter", frame.index, t, tid,
                                         {**base, "before": before, "after": _where(cur, ever)},
                                         phase="start"))
-                if loiter[r, z]:
+                if loit[row, z]:
                     self._loitering[name].add(tid)
                     self._dirty = True
                     w = _where(cur, ever)
                     events.append(Event("loitering", frame.index, t, tid,
-                                        {**base, "dwell_s": _secs(t - f[_ENTER_T]),
+                                        {**base, "dwell_s": _secs(t - r.enter_t[row, z]),
                                          "before": w, "after": w}, phase="start"))
-                if leave[r, z]:
-                    dwell = _secs(f[_OUT_T] - f[_ENTER_T])
-                    cur = self._exit(tid, name, base, dwell, "left", cur, ever, was_loiter[r, z],
-                                     frame, events)
+                if leave[row, z]:
+                    dwell = _secs(r.change_t[row, z] - enter_before[row, z])
+                    cur = self._exit(tid, name, base, dwell, "left", cur, ever,
+                                     bool(was_loit[row, z]), frame, events)
 
     def _exit(self, tid: int, name: str, base: dict[str, Any], dwell: float, reason: str,
               cur: list[str], ever: list[str], loitering: bool, frame: Frame | None,
@@ -412,20 +422,21 @@ class ZoneAnalytics:
         slot = st.find(track_id)
         if slot is None:
             return
-        ints, flts = st.ints[slot], st.floats[slot]
-        open_zones = np.flatnonzero(ints[:, _INSIDE]).tolist()
+        open_zones = np.flatnonzero(st.inside[slot]).tolist()
         if open_zones:
             cls = int(st.cls[slot])
             box = box_list(st.box[slot])
             sc = round(float(st.score[slot]), 4)
             cur = [self.names[z] for z in open_zones]
-            ever = [self.names[z] for z in np.flatnonzero(ints[:, _EVER])]
+            ever = [self.names[z] for z in np.flatnonzero(st.ever[slot])]
             for z in open_zones:
                 name = self.names[z]
                 base = {"zone": name, "class_id": cls, "score": sc, "box": box}
-                dwell = _secs(flts[z, _LAST_IN_T] - flts[z, _ENTER_T])
+                # until the first frame of a pending exit, else the last frame seen
+                end = st.change_t[slot, z] if st.pending[slot, z] else st.last_seen[slot]
+                dwell = _secs(end - st.enter_t[slot, z])
                 cur = self._exit(track_id, name, base, dwell, reason, cur, ever,
-                                 bool(ints[z, _LOITER]), frame, events)
+                                 bool(st.loitering[slot, z]), frame, events)
         st.release(track_id)
 
     def finish(self, frame: Frame | None) -> list[Event]:
@@ -436,12 +447,24 @@ class ZoneAnalytics:
         return events
 
     # ------------------------------------------------------------------ helpers
-    def _class_caches(self, slots: np.ndarray, classes: np.ndarray) -> None:
-        st = self.state
-        for slot, c in zip(slots.tolist(), classes.tolist(), strict=True):
-            st.cls[slot] = c
-            st.class_ok[slot] = [z.admits_class(c) for z in self.zones]
-            st.loiter_thr[slot] = [z.loiter_threshold(c) for z in self.zones]
+    def _bind(self, frame_size: tuple[int, int]) -> None:
+        """The polygons in pixels for frames of this size, and their test of boxes."""
+        self._size = frame_size
+        self._polygons = PolygonSet([z.pixels(frame_size) for z in self.zones])
+        self._test = self._polygons.bind(self._anchors)
+
+    def _class_caches(self, r: Any, rows: np.ndarray, class_id: np.ndarray) -> None:
+        """Per-class filter and loitering threshold of the tracks whose class changed."""
+        cls, ok, thr = r.cls.copy(), r.class_ok.copy(), r.thr.copy()
+        for row in rows.tolist():
+            c = int(class_id[row])
+            cls[row] = c
+            ok[row] = [z.admits_class(c) for z in self.zones]
+            thr[row] = [z.loiter_threshold(c) for z in self.zones]
+            # a visit in progress: its loitering time follows the new class
+            thr_open = r.inside[row] & ~r.loitering[row]
+            r.loiter_at[row] = np.where(thr_open, r.enter_t[row] + thr[row], r.loiter_at[row])
+        r.cls, r.class_ok, r.thr = cls, ok, thr
 
     def _ordered(self, names: list[str]) -> list[str]:
         return [n for n in self.names if n in names]

@@ -80,3 +80,14 @@ def script() -> Script:
 @pytest.fixture
 def at() -> Callable[..., list[float]]:
     return box_at
+
+
+@pytest.fixture(autouse=True, params=["numba", "numpy"])
+def backend(request, monkeypatch) -> str:
+    """Every analytics test runs on both backends: ``"auto"`` resolves to numpy when the
+    kernels are hidden, to numba otherwise."""
+    if request.param == "numpy":
+        monkeypatch.setattr("livetrack.analytics.kernels.numba_kernels", lambda: None)
+    else:
+        pytest.importorskip("numba")
+    return request.param

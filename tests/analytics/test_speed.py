@@ -11,6 +11,7 @@ from livetrack.analytics.speed import (
     SpeedConfig,
     SpeedLimit,
     homography,
+    speed_of,
 )
 from livetrack.analytics.zones import Zone, ZoneAnalytics
 from livetrack.errors import ConfigError
@@ -65,7 +66,7 @@ def test_speed_and_heading_of_scripted_ground_motion(script, kmh, heading):
     world = drive((50, 50), kmh, heading, 30)
     world -= (world[-1] - world[0]) / 2  # centred on (50, 50)
     script.run([step], frames_of(world))
-    speed = script.results[-1].extras["speed"][1]
+    speed = speed_of(script.results[-1].extras["speed"], 1)
     assert speed["speed_kmh"] == pytest.approx(kmh, rel=0.05)
     assert speed["mean_kmh"] == pytest.approx(kmh, rel=0.05)
     assert speed["max_kmh"] == pytest.approx(kmh, rel=0.05)
@@ -84,7 +85,7 @@ def test_speed_within_5_percent_on_whole_pixel_boxes(script, kmh, heading, centr
     world = drive(centre, kmh, heading, 30)
     world -= (world[-1] - world[0]) / 2
     script.run([step], frames_of(world, rounded=True))
-    assert script.results[-1].extras["speed"][1]["speed_kmh"] == pytest.approx(kmh, rel=0.05)
+    assert speed_of(script.results[-1].extras["speed"], 1)["speed_kmh"] == pytest.approx(kmh, rel=0.05)
 
 
 def test_speed_waits_for_the_window_and_is_none_outside_the_calibrated_area(script):
@@ -95,25 +96,28 @@ def test_speed_waits_for_the_window_and_is_none_outside_the_calibrated_area(scri
     frames += [[(2, ground_box((160.0, 100.0)))]]  # above the far edge (beyond 100 m)
     script.run([step], frames)
     speeds = [r.extras["speed"] for r in script.results]
-    assert [s[1]["speed_kmh"] is None for s in speeds[:9]] == [True] * 8 + [False]  # 8 / 25 s
-    assert speeds[19][1]["speed_kmh"] == pytest.approx(36)
-    assert speeds[20][1]["speed_kmh"] is None and speeds[20][1]["max_kmh"] == pytest.approx(36)
-    assert speeds[21][2] == {"speed_kmh": None, "mean_kmh": None, "max_kmh": None,
-                             "heading_deg": None}
+    assert [speed_of(s, 1)["speed_kmh"] is None for s in speeds[:9]] == [True] * 8 + [False]
+    assert speed_of(speeds[19], 1)["speed_kmh"] == pytest.approx(36)  # from frame 8: 8 / 25 s
+    assert speed_of(speeds[20], 1)["speed_kmh"] is None
+    assert speed_of(speeds[20], 1)["max_kmh"] == pytest.approx(36)
+    assert speed_of(speeds[21], 2) == {"speed_kmh": None, "mean_kmh": None, "max_kmh": None,
+                                       "heading_deg": None}
+    assert speeds[21] == {"ids": [2], "speed_kmh": [None], "mean_kmh": [None],
+                          "max_kmh": [None], "heading_deg": [None]}
 
 
 def test_speed_is_capped(script):
     step = SpeedAnalytics(SpeedConfig(CAL, max_kmh=120))
     world = drive((50, 5), 250, 90, 30)  # 80 m in 1.16 s
     script.run([step], frames_of(world))
-    speed = script.results[-1].extras["speed"][1]
+    speed = speed_of(script.results[-1].extras["speed"], 1)
     assert speed["speed_kmh"] == 120 and speed["max_kmh"] == 120 and speed["mean_kmh"] == 120
 
 
 def test_still_object_has_no_heading(script):
     step = SpeedAnalytics(SpeedConfig(CAL))
     script.run([step], frames_of(np.tile([[50.0, 50.0]], (30, 1))))
-    speed = script.results[-1].extras["speed"][1]
+    speed = speed_of(script.results[-1].extras["speed"], 1)
     assert speed["speed_kmh"] == pytest.approx(0, abs=1e-6) and speed["heading_deg"] is None
 
 
@@ -126,7 +130,7 @@ def test_speeding_starts_over_the_limit_and_ends_when_it_slows(script):
     fast = drive((10, 30), 70, 90, 40)  # along +Y, staying in the left half of the image
     slow = drive(fast[-1] + (0, 30 / 3.6 / 25), 30, 90, 50)
     events = script.run([step], frames_of(np.concatenate([fast, slow])))
-    speeds = [r.extras["speed"][1]["speed_kmh"] for r in script.results]
+    speeds = [speed_of(r.extras["speed"], 1)["speed_kmh"] for r in script.results]
     first = next(i for i, s in enumerate(speeds) if s is not None)
     assert first == 8  # the window spans 0.3 s
     assert [(e.kind, e.phase) for e in events] == [("speeding", "start"), ("speeding", "end")]

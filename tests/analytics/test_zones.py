@@ -254,3 +254,15 @@ def test_zone_is_a_plain_value():
     assert z.polygon == ((100.0, 100.0), (200.0, 100.0), (200.0, 200.0), (100.0, 200.0))
     assert z.classes == (1, 2) and z == Zone("a", SQUARE, classes=(1, 2))
     assert z.loiter_threshold(1) == float("inf")
+
+
+def test_anchors_on_zone_corners_and_edges_are_inside(script, at):
+    # every vertex of the square and of a concave L, and a point on an edge: inside
+    ell = [[100, 100], [150, 100], [150, 150], [200, 150], [200, 200], [100, 200]]
+    step = ZoneAnalytics([Zone("sq", SQUARE, inertia=1), Zone("ell", ell, inertia=1)])
+    points = [(100, 100), (200, 100), (200, 200), (100, 200), (150, 150), (175, 150)]
+    frames = [[(k + 1, at(x, y)) for k, (x, y) in enumerate(points)]]
+    events = script.run([step], frames, finish=False)
+    inside = {(e.track_id, e.data["zone"]) for e in events}
+    assert inside == {(k + 1, "sq") for k in range(6)} | {(1, "ell"), (3, "ell"), (4, "ell"),
+                                                          (5, "ell"), (6, "ell")}

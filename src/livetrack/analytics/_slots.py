@@ -166,3 +166,42 @@ class SlotState:
 def box_list(box: np.ndarray) -> list[float]:
     """A box as ``[x1, y1, x2, y2]`` Python floats rounded to 0.01 pixel (event data)."""
     return [round(float(v), 2) for v in box]
+
+
+_EMPTY_ROWS = np.zeros(0, np.intp)
+# the answers for the last Tracks object seen: (tracks, {codes: answer}, ids, common state);
+# replaced as a whole, so a thread only ever reads the answers of its own Tracks object
+_FRAME: tuple | None = None
+
+
+def rows_in(tracks: Any, codes: tuple[int, ...]) -> tuple[list[int], np.ndarray | None]:
+    """The ids (a list) and rows (None: all of them) of the tracks whose state code is in ``codes``.
+
+    Every step of a frame asks the same questions of the same :class:`~livetrack.types.Tracks`
+    object, so the answers are kept for the last object seen; the common frame, where every
+    track has the same state, costs one comparison.
+    """
+    global _FRAME
+    cache = _FRAME
+    if cache is None or cache[0] is not tracks:
+        state = tracks.state
+        first = state[0] if len(state) else np.int8(-1)
+        same = len(state) and not np.count_nonzero(state != first)
+        cache = (tracks, {}, tracks.id.tolist(), int(first) if same else None)
+        _FRAME = cache
+    got = cache[1].get(codes)
+    if got is None:
+        if cache[3] is not None:  # every track in the same state
+            got = (cache[2], None) if cache[3] in codes else ([], _EMPTY_ROWS)
+        else:
+            state = tracks.state
+            mask = state == np.int8(codes[0])
+            for c in codes[1:]:
+                mask |= state == np.int8(c)
+            rows = np.flatnonzero(mask)
+            if len(rows) == len(state):
+                got = (cache[2], None)
+            else:
+                got = ([cache[2][i] for i in rows.tolist()], rows)
+        cache[1][codes] = got
+    return got

@@ -29,8 +29,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState
+from livetrack.analytics._slots import SlotState, rows_in
 from livetrack.analytics.geometry import ANCHORS, AnchorSet
+from livetrack.analytics.kernels import resolve_backend
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, FrameResult, TrackState
 
@@ -179,6 +180,9 @@ class HeatmapAnalytics:
     ----------
     config : HeatmapConfig, optional
         Grid, time bucket, anchor and classes.
+    backend : str
+        ``"numba"`` (the cell keys in one compiled kernel, :mod:`livetrack.analytics.kernels`),
+        ``"numpy"`` or ``"auto"`` (numba when installed).  Both give the same heatmap.
 
     Attributes
     ----------
@@ -199,7 +203,9 @@ class HeatmapAnalytics:
     ([[1, 0, 0, 0], [0, 0, 0, 0]], 1)
     """
 
-    def __init__(self, config: HeatmapConfig | None = None) -> None:
+    def __init__(self, config: HeatmapConfig | None = None, *, backend: str = "auto") -> None:
+        self._kernels = resolve_backend(backend, "HeatmapAnalytics")
+        self.backend = "numpy" if self._kernels is None else "numba"
         config = HeatmapConfig() if config is None else config
         if not isinstance(config, HeatmapConfig):
             raise ConfigError(f"HeatmapAnalytics: {config!r} is not a HeatmapConfig")
@@ -214,7 +220,9 @@ class HeatmapAnalytics:
         })
         i = ANCHORS.index(config.anchor)
         self._point = AnchorSet([ANCHORS[i]]).matrix  # (4, 2): box -> anchor point
-        self._visited: dict[int, set[int]] = {}  # slot -> cells counted in its current bucket
+        self._bucket: int | None = None  # the current time bucket, and in it:
+        self._tracks_seen: set[int] = set()  # the tracks counted
+        self._cells_seen: set[tuple[int, int]] = set()  # the (track, cell) visits counted
 
     def density(self) -> np.ndarray:
         """:attr:`heat` as float32 in 0-1 (divided by its maximum; zeros when empty)."""
@@ -242,50 +250,58 @@ class HeatmapAnalytics:
                            d["class_id"], e.timestamp)
         tracks = result.tracks
         if len(tracks):
-            observed = tracks.state == _TRACKING
-            if self._classes is not None:
-                observed &= np.isin(tracks.class_id, self._classes)
-            if observed.all():
-                self._step(tracks, None, frame, t)
-            elif observed.any():
-                self._step(tracks, np.flatnonzero(observed), frame, t)
+            ids, rows = rows_in(tracks, (_TRACKING,))
+            if self._classes is not None and ids:
+                keep = np.isin(tracks.class_id if rows is None else tracks.class_id[rows],
+                               self._classes)
+                rows = np.flatnonzero(keep) if rows is None else rows[keep]
+                ids = tracks.id[rows].tolist()
+            if ids:
+                self._step(tracks, ids, rows, frame, t)
         for tid in ended:
-            slot = self.state.find(tid)
-            if slot is not None:
-                self._visited.pop(slot, None)
-                self.state.release(tid)
+            self.state.release(tid)
         return []
 
-    def _step(self, tracks: Any, rows: np.ndarray | None, frame: Any, t: float) -> None:
+    def _step(self, tracks: Any, ids: list[int], rows: np.ndarray | None, frame: Any,
+              t: float) -> None:
         counts = self.counts
-        ids = tracks.id.tolist() if rows is None else tracks.id[rows].tolist()
         xyxy = tracks.xyxy if rows is None else tracks.xyxy[rows]
         r = self.state.rows_for(ids)
         ncols, nrows = self.config.grid
         ncells = ncols * nrows
         w, h = frame.size
-        c = np.floor(xyxy @ self._point * (ncols / w, nrows / h)).astype(np.int64)  # (n, 2)
-        inside = ((c >= 0) & (c < self.config.grid)).view(np.uint16)[:, 0] == 0x0101
         bucket = counts.bucket(t)
-        # one number per (bucket, cell); ncells stands for "outside the frame"
-        key = np.where(inside, c[:, 1] * ncols + c[:, 0], ncells) + bucket * (ncells + 1)
-        changed = key != r.key
-        if not np.count_nonzero(changed):
-            return
+        if self._kernels is not None:
+            key, changed = np.empty(len(ids), np.int64), np.empty(len(ids), bool)
+            if not self._kernels.heat_keys(xyxy, self._point, ncols / w, nrows / h, ncols, nrows,
+                                           bucket, r.key, key, changed):
+                return
+        else:
+            x = np.asarray(xyxy, np.float64)
+            c = np.floor(x @ self._point * (ncols / w, nrows / h)).astype(np.int64)  # (n, 2)
+            inside = ((c >= 0) & (c < self.config.grid)).view(np.uint16)[:, 0] == 0x0101
+            # one number per (bucket, cell); ncells stands for "outside the frame"
+            key = np.where(inside, c[:, 1] * ncols + c[:, 0], ncells) + bucket * (ncells + 1)
+            changed = key != r.key
+            if not np.count_nonzero(changed):
+                return
         cls = tracks.class_id if rows is None else tracks.class_id[rows]
-        old = r.key
         r.key = key
-        flat = self.heat.reshape(-1)
+        if bucket != self._bucket:  # a new time bucket: every track and cell counts again
+            self._bucket = bucket
+            self._tracks_seen = set()
+            self._cells_seen = set()
         first = bucket * (ncells + 1)  # the smallest key of this bucket
+        flat = self.heat.reshape(-1)
+        tracks_seen, cells_seen = self._tracks_seen, self._cells_seen
         for row in np.flatnonzero(changed).tolist():
-            slot = int(r.slots[row])
-            if old[row] < first:  # the track's first frame in this bucket
-                self._visited[slot] = set()
+            tid = ids[row]
+            if tid not in tracks_seen:
+                tracks_seen.add(tid)
                 counts.add("track", "", "", int(cls[row]), t)
             cell = int(key[row]) - first
-            seen = self._visited.setdefault(slot, set())
-            if cell < ncells and cell not in seen:
-                seen.add(cell)
+            if cell < ncells and (tid, cell) not in cells_seen:
+                cells_seen.add((tid, cell))
                 flat[cell] += 1
 
     def finish(self, frame: Any) -> list:

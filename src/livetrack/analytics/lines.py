@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics._slots import SlotState, box_list, rows_in
 from livetrack.analytics.geometry import (
     ANCHORS,
     AnchorSet,
@@ -53,6 +53,7 @@ from livetrack.analytics.geometry import (
     resolve_points,
     segment_intersection,
 )
+from livetrack.analytics.kernels import resolve_backend
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
 
@@ -153,6 +154,10 @@ class LineAnalytics:
     ----------
     lines : sequence of Line
         The counting lines (unique names).
+    backend : str
+        ``"numba"`` (the per-frame update in one compiled kernel,
+        :mod:`livetrack.analytics.kernels`), ``"numpy"`` (vectorised over tracks x lines) or
+        ``"auto"`` (numba when installed).  Both give the same events.
 
     Attributes
     ----------
@@ -178,7 +183,9 @@ class LineAnalytics:
     ([('line_cross', 2, 'a_to_b')], 1)
     """
 
-    def __init__(self, lines: Sequence[Line]) -> None:
+    def __init__(self, lines: Sequence[Line], *, backend: str = "auto") -> None:
+        self._kernels = resolve_backend(backend, "LineAnalytics")
+        self.backend = "numpy" if self._kernels is None else "numba"
         lines = tuple(lines)
         if not lines:
             raise ConfigError("LineAnalytics needs at least one Line")
@@ -196,8 +203,8 @@ class LineAnalytics:
         self._min_frames = np.array([ln.min_frames for ln in lines], np.float64)
         # the reference point of each line (the mean of its anchor points), as a linear map
         # of the box: distinct ones only (usually one for all lines)
-        refs, self._ref_of = np.unique(anchors.mean_weights.T, axis=0, return_inverse=True)
-        self._ref_of = self._ref_of.reshape(-1)
+        refs, ref_of = np.unique(anchors.mean_weights.T, axis=0, return_inverse=True)
+        self._ref_of = ref_of.reshape(-1).astype(np.int64)
         m = anchors.matrix.reshape(4, len(anchors.used), 2)
         self._ref_map = np.einsum("kuc,ru->krc", m, refs).reshape(4, -1)  # (4, 2R)
         self._relative = any(ln.units == "fractions" for ln in lines)
@@ -221,6 +228,7 @@ class LineAnalytics:
         }
         self._snapshot: dict[str, Any] = {}
         self._dirty = True
+        self._changed: set[str] = set()  # lines whose snapshot entry is stale
 
     def _set_ends(self, frame_size: tuple[int, int]) -> None:
         self._size = frame_size
@@ -261,22 +269,31 @@ class LineAnalytics:
         if len(tracks):
             if self._relative and frame.size != self._size:
                 self._set_ends(frame.size)
-            confirmed = tracks.state == _TRACKING
-            if confirmed.all():
-                self._step(tracks.id, tracks.xyxy, tracks.class_id, tracks.score, frame, events)
-            elif confirmed.any():
-                rows = np.flatnonzero(confirmed)
-                self._step(tracks.id[rows], tracks.xyxy[rows], tracks.class_id[rows],
-                           tracks.score[rows], frame, events)
+            ids, rows = rows_in(tracks, (_TRACKING,))
+            if rows is None:
+                self._step(ids, tracks.xyxy, tracks.class_id, tracks.score, frame, events)
+            elif ids:
+                self._step(ids, tracks.xyxy[rows], tracks.class_id[rows], tracks.score[rows],
+                           frame, events)
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self.state.release(e.track_id)
         result.extras["lines"] = self._current()
         return events
 
-    def _step(self, ids: np.ndarray, xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
+    def _step(self, ids: list[int], xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
               frame: Frame, events: list[Event]) -> None:
-        r = self.state.rows_for(ids.tolist())
+        r = self.state.rows_for(ids)
+        if self._kernels is not None:
+            side = np.empty(r.conf.shape)
+            crossed = np.empty(r.conf.shape, bool)
+            if self._kernels.line_update(
+                    xyxy, self._side_map, self._side_c, self._anchors.required, self._ref_map,
+                    self._ref_of, self._min_frames, self._ends, r.conf, r.run, r.run_side,
+                    r.was_on, r.last_old, r.run_start, r.prev, r.pending, side, crossed):
+                self._count(r, crossed, side, ids, class_id, score, xyxy, frame, events,
+                            checked=True)
+            return
         x = np.asarray(xyxy, np.float64)
         n = len(x)
         cross = x @ self._side_map - self._side_c  # (n, U * L)
@@ -319,13 +336,17 @@ class LineAnalytics:
         if np.count_nonzero(crossed):
             self._count(r, crossed, side, ids, class_id, score, xyxy, frame, events)
 
-    def _count(self, r: Any, crossed: np.ndarray, side: np.ndarray, ids: np.ndarray,
+    def _count(self, r: Any, crossed: np.ndarray, side: np.ndarray, ids: list[int],
                class_id: np.ndarray, score: np.ndarray, xyxy: np.ndarray, frame: Frame,
-               events: list[Event]) -> None:
-        """Check the candidate crossings against the segments; count and emit the real ones."""
+               events: list[Event], checked: bool = False) -> None:
+        """Check the candidate crossings against the segments (unless ``checked``); count and
+        emit the real ones."""
         r_idx, l_idx = np.nonzero(crossed)
-        hit, _, _ = segment_intersection(r.last_old[r_idx, l_idx], r.run_start[r_idx, l_idx],
-                                         self._ends[l_idx, 0], self._ends[l_idx, 1])
+        if checked:
+            hit = np.ones(len(r_idx), bool)
+        else:
+            hit, _, _ = segment_intersection(r.last_old[r_idx, l_idx], r.run_start[r_idx, l_idx],
+                                             self._ends[l_idx, 0], self._ends[l_idx, 1])
         for row, k, ok in zip(r_idx.tolist(), l_idx.tolist(), hit.tolist(), strict=True):
             line = self.lines[k]
             cls = int(class_id[row])
@@ -339,8 +360,9 @@ class LineAnalytics:
             per = self.counts[line.name][direction]
             per[cls] = per.get(cls, 0) + 1
             self._dirty = True
+            self._changed.add(line.name)
             events.append(Event(
-                "line_cross", frame.index, float(frame.timestamp), int(ids[row]),
+                "line_cross", frame.index, float(frame.timestamp), ids[row],
                 {"line": line.name, "direction": direction, "class_id": cls,
                  "score": round(float(score[row]), 4), "box": box_list(xyxy[row])},
                 phase="instant"))
@@ -352,11 +374,14 @@ class LineAnalytics:
         return []
 
     def _current(self) -> dict[str, Any]:
+        """The per-frame counts for ``extras["lines"]`` (a new dict when they changed; the
+        lines that did not change keep their entry)."""
         if self._dirty:
-            self._snapshot = {
-                name: {d: {"total": sum(per.values()), "by_class": dict(sorted(per.items()))}
-                       for d, per in dirs.items()}
-                for name, dirs in self.counts.items()
-            }
+            snap = dict(self._snapshot)
+            for name in (self._changed if self._snapshot else self.names):
+                snap[name] = {d: {"total": sum(per.values()), "by_class": dict(sorted(per.items()))}
+                              for d, per in self.counts[name].items()}
+            self._snapshot = {name: snap[name] for name in self.names}
             self._dirty = False
+            self._changed = set()
         return self._snapshot

@@ -29,8 +29,9 @@ One job: the :class:`SpeedAnalytics` pipeline step, configured by a validated
 
 Event data: ``zone``, ``class_id``, ``score``, ``box``, ``speed_kmh``, ``heading_deg`` and
 ``limit_kmh``; the end adds ``max_kmh``, ``duration_s`` and ``reason``.  Per frame
-``result.extras["speed"]`` maps each confirmed track reported to ``{"speed_kmh",
-"mean_kmh", "max_kmh", "heading_deg"}`` (``None`` where unknown).
+``result.extras["speed"]`` holds columns over the confirmed tracks reported: ``{"ids":
+[...], "speed_kmh": [...], "mean_kmh": [...], "max_kmh": [...], "heading_deg": [...]}``
+(``None`` where unknown); :func:`speed_of` picks one track's row.
 """
 
 from __future__ import annotations
@@ -39,22 +40,27 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics._slots import SlotState, box_list, rows_in
 from livetrack.analytics.geometry import AnchorSet, PolygonSet, segments_touch
+from livetrack.analytics.kernels import edge_table, resolve_backend
 from livetrack.analytics.zones import Zone
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
 
-__all__ = ["Calibration", "SpeedAnalytics", "SpeedConfig", "SpeedLimit", "homography"]
+__all__ = ["Calibration", "SpeedAnalytics", "SpeedConfig", "SpeedLimit", "homography", "speed_of"]
 
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
 _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
 _MS_TO_KMH = 3.6
-_REBASE_S = 600.0  # a track's time origin moves to now when it is older than this
+_REBASE_S = 600.0  # the common time origin of the terms moves to now after this long
+_END_REASONS = {1: "left_zone", 2: "no_speed", 3: "slowed"}  # speeding end codes
+_NO_SPEEDS: dict[str, list] = {
+    "ids": [], "speed_kmh": [], "mean_kmh": [], "max_kmh": [], "heading_deg": []}
 
 
 def _quad(points: object, what: str, name: str) -> np.ndarray:
@@ -310,6 +316,10 @@ class SpeedAnalytics:
     ----------
     config : SpeedConfig
         Calibration, smoothing window, cap and speed limits.
+    backend : str
+        ``"numba"`` (the per-track arithmetic in one compiled kernel,
+        :mod:`livetrack.analytics.kernels`), ``"numpy"`` (vectorised over tracks) or
+        ``"auto"`` (numba when installed).  Both give the same speeds and events.
 
     Examples
     --------
@@ -323,12 +333,14 @@ class SpeedAnalytics:
     ...     res = FrameResult(Frame(img, i, i / 25), Detections.empty(),
     ...                       Tracks(np.array([[x - 5, 40, x + 5, 50]]), id=[1]))
     ...     _ = step.update(res)
-    >>> s = res.extras["speed"][1]
+    >>> s = speed_of(res.extras["speed"], 1)
     >>> round(s["speed_kmh"], 3), round(s["heading_deg"], 3)
     (9.0, 0.0)
     """
 
-    def __init__(self, config: SpeedConfig) -> None:
+    def __init__(self, config: SpeedConfig, *, backend: str = "auto") -> None:
+        self._kernels = resolve_backend(backend, "SpeedAnalytics")
+        self.backend = "numpy" if self._kernels is None else "numba"
         if not isinstance(config, SpeedConfig):
             raise ConfigError(f"SpeedAnalytics: {config!r} is not a SpeedConfig")
         self.config = config
@@ -340,10 +352,15 @@ class SpeedAnalytics:
         self._named = [k for k, lim in enumerate(self.limits) if not isinstance(lim.zone, Zone)]
         own_zones = [self.limits[k].zone for k in self._own]
         self._anchors = AnchorSet([z.anchor for z in own_zones]) if own_zones else None
+        self._own_cols = np.array(self._own, np.int64)
+        self._anchors_matrix = (self._anchors.matrix if own_zones else np.zeros((4, 2)))
+        self._required = (self._anchors.required if own_zones else np.zeros((1, 0), bool))
+        self._edges, self._starts = np.zeros((0, 11)), np.zeros(1, np.int64)
+        self._bufs: dict[int, Any] = {}
         self._relative = any(z.units == "fractions" for z in own_zones)
         self._size: tuple[int, int] | None = None
-        self._polygons = (PolygonSet([z.pixels((1, 1)) for z in own_zones])
-                          if own_zones and not self._relative else None)
+        if own_zones and not self._relative:
+            self._bind((1, 1))
         k = config.max_samples
         self.state = SlotState({
             "first_t": ((), np.float64, math.inf),  # first sample since it is in the area
@@ -374,6 +391,7 @@ class SpeedAnalytics:
         self._to_plane = bottom @ h[:, :2].T  # (4, 3)
         self._plane_off = h[:, 2].copy()
         self._covers = self.calibration.area.bind(AnchorSet(["bottom_center"]))
+        self._quad = edge_table([np.asarray(self.calibration.image_points)])[0]
 
     def update(self, result: FrameResult) -> list[Event]:
         """Add this frame's ground points; the speeding events that fired.
@@ -395,17 +413,15 @@ class SpeedAnalytics:
         frame = result.frame
         events: list[Event] = []
         tracks = result.tracks
-        per_track: dict[int, dict[str, float | None]] = {}
+        per_track: dict[str, list] = _NO_SPEEDS
         if len(tracks):
-            code = tracks.state
-            live = (code == _TRACKING) | (code == _RECOVERY)
-            if live.all():
-                per_track = self._step(tracks.id.tolist(), tracks.xyxy, tracks.score,
-                                       tracks.class_id, result, events)
-            elif live.any():
-                rows = np.flatnonzero(live)
-                per_track = self._step(tracks.id[rows].tolist(), tracks.xyxy[rows],
-                                       tracks.score[rows], tracks.class_id[rows], result, events)
+            ids, rows = rows_in(tracks, (_TRACKING, _RECOVERY))
+            if rows is None:
+                per_track = self._step(ids, tracks.xyxy, tracks.score, tracks.class_id, result,
+                                       events)
+            elif ids:
+                per_track = self._step(ids, tracks.xyxy[rows], tracks.score[rows],
+                                       tracks.class_id[rows], result, events)
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 slot = self.state.find(e.track_id)
@@ -417,35 +433,77 @@ class SpeedAnalytics:
         return events
 
     def _step(self, ids: list[int], xyxy: np.ndarray, score: np.ndarray, cls: np.ndarray,
-              result: FrameResult, events: list[Event]) -> dict[int, dict[str, float | None]]:
+              result: FrameResult, events: list[Event]) -> dict[str, list]:
         cfg = self.config
         st = self.state
         t = float(result.frame.timestamp)
         r = st.rows_for(ids)
         s = r.slots
-        x = np.asarray(xyxy, np.float64)
-        covered = self._covers(x)[:, 0, 0]
-        q = x @ self._to_plane + self._plane_off
         # the window: drop the frames older than window_s (and the oldest when it is full)
         if self._origin is None or t - self._origin > _REBASE_S:
             self._rebase(t)
         k = self._k
         cut = t - cfg.window_s - 1e-9
+        drop = []
         while self._frames and (self._frames == k
                                 or self._ring_t[(self._head - self._frames) % k] < cut):
-            st.sums -= st.ring[:, (self._head - self._frames) % k]
+            drop.append((self._head - self._frames) % k)
             self._frames -= 1
-        p = np.empty((len(x), 4))
-        p[:, 0] = covered  # points outside the calibrated area add nothing
-        p[:, 1] = (t - self._origin) * covered
-        p[:, 2:] = q[:, :2] / q[:, 2:]
-        terms = p[:, :2, None] * p[:, None, :]  # (n, 2, 4): 1, t, X, Y and t, t^2, tX, tY
         h = self._head
-        st.ring[:, h] = 0.0
-        st.ring[s, h] = terms
         self._ring_t[h] = t
         self._head = (h + 1) % k
         self._frames += 1
+        oldest = self._ring_t[(self._head - self._frames) % k]
+        if self._kernels is not None:
+            b = self._buffers(len(ids))
+            if self._named:
+                self._named_zones(ids, result, b.inside)
+            if self._own and self._relative and result.frame.size != self._size:
+                self._bind(result.frame.size)
+            b.fp[:] = (t, t - self._origin, oldest, cfg.min_span_s, cfg.max_kmh,
+                       cfg.heading_min_kmh, cfg.release_kmh)
+            fired = self._kernels.speed_frame(
+                xyxy, self._to_plane, self._plane_off, self._quad, s, st.ring, st.sums,
+                np.array(drop, np.int64), h, b.fp, r.first_t, r.ssum, r.scount, r.smax, b.ok,
+                b.kmh, b.heading, b.has_heading, b.mean, self._anchors_matrix, self._required,
+                self._edges, self._starts, self._own_cols, b.inside, self._limit, r.speeding,
+                r.top, r.last, b.start, b.stop)
+            ok, kmh, heading, has_heading, mean = b.ok, b.kmh, b.heading, b.has_heading, b.mean
+            r.box = xyxy
+            r.score = score
+            r.cls = cls
+            if fired:
+                self._speeding_events(r, ids, xyxy, kmh, b.start, b.stop, t, result.frame,
+                                      events)
+        else:
+            for d in drop:
+                st.sums -= st.ring[:, d]
+            st.ring[:, h] = 0.0
+            ok, kmh, heading, has_heading = self._numpy_speeds(
+                r, s, np.asarray(xyxy, np.float64), h, oldest, t)
+            mean = np.where(r.scount > 0, r.ssum / np.maximum(r.scount, 1), math.nan)
+            r.box = xyxy
+            r.score = score
+            r.cls = cls
+            if self.limits:
+                self._speeding(r, ids, xyxy, ok, kmh, heading, has_heading, result, events)
+        seen = r.scount > 0
+        return {"ids": list(ids), "speed_kmh": _nullable(kmh, ok), "mean_kmh": _nullable(mean, seen),
+                "max_kmh": _nullable(r.smax, seen), "heading_deg": _nullable(heading, has_heading)}
+
+    def _numpy_speeds(self, r: Any, s: np.ndarray, x: np.ndarray, h: int, oldest: float,
+                      t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The vectorised path of the kernel: terms into the ring, sums, velocity, statistics."""
+        cfg = self.config
+        st = self.state
+        covered = self._covers(x)[:, 0, 0]
+        q = x @ self._to_plane + self._plane_off
+        p = np.empty((len(x), 4))
+        p[:, 0] = covered  # points outside the calibrated area add nothing
+        p[:, 1] = (t - self._origin) * covered
+        p[:, 2:] = q[:, :2] / np.where(covered, q[:, 2], 1.0)[:, None]
+        terms = p[:, :2, None] * p[:, None, :]  # (n, 2, 4): 1, t, X, Y and t, t^2, tX, tY
+        st.ring[s, h] = terms
         sums = st.sums[s] + terms
         st.sums[s] = sums
         # the least-squares slope of X and Y against t over the window
@@ -453,30 +511,15 @@ class SpeedAnalytics:
         den = cnt * sums[:, 1, 1] - sx * sx
         first = np.where(covered, np.minimum(r.first_t, t), math.inf)
         r.first_t = first
-        oldest = self._ring_t[(self._head - self._frames) % k]
         ok = (t - np.maximum(first, oldest) >= cfg.min_span_s - 1e-9) & (den > 1e-12)
         v = (cnt[:, None] * sums[:, 1, 2:] - sx[:, None] * sums[:, 0, 2:]) / np.where(ok, den, 1.0)[:, None]
         kmh = np.minimum(_MS_TO_KMH * np.hypot(v[:, 0], v[:, 1]), cfg.max_kmh)
-        heading = np.round(np.degrees(np.arctan2(v[:, 1], v[:, 0])), 6) % 360.0
+        heading = np.rint(np.degrees(np.arctan2(v[:, 1], v[:, 0])) * 1e6) / 1e6 % 360.0
         used = kmh * ok
         r.ssum = r.ssum + used
         r.scount = r.scount + ok
         r.smax = np.maximum(r.smax, used)
-        r.box = xyxy
-        r.score = score
-        r.cls = cls
-        has_heading = ok & (kmh >= cfg.heading_min_kmh)
-        if self.limits:
-            self._speeding(r, ids, xyxy, ok, kmh, heading, has_heading, result, events)
-        counted = r.scount > 0
-        mean = r.ssum / np.maximum(r.scount, 1)
-        return {
-            tid: {"speed_kmh": c if o else None, "mean_kmh": a if m else None,
-                  "max_kmh": mx if m else None, "heading_deg": hd if hh else None}
-            for tid, o, c, m, a, mx, hd, hh in zip(
-                ids, ok.tolist(), kmh.tolist(), counted.tolist(), mean.tolist(),
-                r.smax.tolist(), heading.tolist(), has_heading.tolist(), strict=True)
-        }
+        return ok, kmh, heading, ok & (kmh >= cfg.heading_min_kmh)
 
     def _rebase(self, t: float) -> None:
         """Move the common time origin of the terms to ``t`` (keeps the sums well conditioned).
@@ -495,34 +538,63 @@ class SpeedAnalytics:
                 a[..., 1, 0] = a[..., 0, 1]
         self._origin = t
 
+    def _buffers(self, n: int) -> Any:
+        """Output arrays of the kernel for ``n`` tracks (reused from frame to frame)."""
+        b = self._bufs.get(n)
+        if b is None:
+            nl = len(self.limits)
+            b = SimpleNamespace(
+                ok=np.empty(n, bool), has_heading=np.empty(n, bool), kmh=np.empty(n),
+                heading=np.empty(n), mean=np.empty(n), fp=np.empty(7),
+                inside=np.zeros((n, nl), bool), start=np.empty((n, nl), bool),
+                stop=np.empty((n, nl), np.int8))
+            self._bufs[n] = b
+        return b
+
+    def _named_zones(self, ids: list[int], result: FrameResult, out: np.ndarray) -> None:
+        """Fill the columns of the limits named by zone from ``result.extras["zones"]``."""
+        zones = result.extras.get("zones")
+        for k in self._named:
+            name = self.limits[k].zone_name
+            if not isinstance(zones, dict) or name not in zones:
+                raise ConfigError(
+                    f"SpeedAnalytics: speed limit zone {name!r} is not in "
+                    "result.extras['zones']; run a ZoneAnalytics with that zone before the "
+                    "speed step, or give the Zone itself in SpeedLimit"
+                )
+            members = set(zones[name]["ids"])
+            out[:, k] = [tid in members for tid in ids]
+
+    def _bind(self, frame_size: tuple[int, int]) -> None:
+        """The limit zones in pixels for frames of this size, and their tests."""
+        self._size = frame_size
+        pixels = [self.limits[k].zone.pixels(frame_size) for k in self._own]
+        self._test = PolygonSet(pixels).bind(self._anchors)
+        self._edges, self._starts = edge_table(pixels)
+
     def _in_zones(self, id_list: list[int], boxes: np.ndarray, result: FrameResult) -> np.ndarray:
         """``(n, L)`` bool: track in the zone of each limit."""
         inside = np.zeros((len(id_list), len(self.limits)), bool)
         if self._own:
             size = result.frame.size
             if self._relative and size != self._size:
-                self._size = size
-                self._polygons = PolygonSet([self.limits[k].zone.pixels(size) for k in self._own])
-            pts = self._anchors.points(boxes)
-            if self._anchors.single:
-                geom = self._polygons.contains(pts[:, 0])
+                self._bind(size)
+            if self._kernels is not None:
+                geom = np.empty((len(id_list), len(self._own)), bool)
+                self._kernels.zones_inside(boxes, self._anchors.matrix,
+                                           self._anchors.required, self._edges, self._starts,
+                                           geom)
             else:
-                n, u = pts.shape[:2]
-                each = self._polygons.contains(pts.reshape(-1, 2)).reshape(n, u, -1)
-                geom = (each | ~self._anchors.required).all(axis=1)
+                each = self._test(boxes)
+                if self._anchors.single:
+                    geom = each[:, 0]
+                else:
+                    geom = (each | ~self._anchors.required).all(axis=1)
+            if len(self._own) == len(self.limits):
+                return geom
             inside[:, self._own] = geom
         if self._named:
-            zones = result.extras.get("zones")
-            for k in self._named:
-                name = self.limits[k].zone_name
-                if not isinstance(zones, dict) or name not in zones:
-                    raise ConfigError(
-                        f"SpeedAnalytics: speed limit zone {name!r} is not in "
-                        "result.extras['zones']; run a ZoneAnalytics with that zone before the "
-                        "speed step, or give the Zone itself in SpeedLimit"
-                    )
-                members = set(zones[name]["ids"])
-                inside[:, k] = [tid in members for tid in id_list]
+            self._named_zones(id_list, result, inside)
         return inside
 
     def _speeding(self, r: Any, ids: list[int], xyxy: np.ndarray, ok: np.ndarray,
@@ -531,6 +603,15 @@ class SpeedAnalytics:
         frame = result.frame
         t = float(frame.timestamp)
         inside = self._in_zones(ids, xyxy, result)
+        if self._kernels is not None:
+            start = np.empty(inside.shape, bool)
+            stop = np.empty(inside.shape, np.int8)
+            if not self._kernels.speeding_update(
+                    inside, ok, kmh, heading, has_heading, self._limit, self.config.release_kmh,
+                    r.speeding, r.top, r.last, start, stop):
+                return
+            self._speeding_events(r, ids, xyxy, kmh, start, stop, t, frame, events)
+            return
         active = r.speeding
         fast = ok[:, None] & (kmh[:, None] > self._limit)
         start = inside & fast & ~active
@@ -543,11 +624,19 @@ class SpeedAnalytics:
         r.last = last
         if not (start.any() or stop.any()):
             return
+        code = np.where(~inside, 1, np.where(~ok[:, None], 2, 3)) * stop
+        self._speeding_events(r, ids, xyxy, kmh, start, code, t, frame, events)
+
+    def _speeding_events(self, r: Any, ids: list[int], xyxy: np.ndarray, kmh: np.ndarray,
+                         start: np.ndarray, stop: np.ndarray, t: float, frame: Frame,
+                         events: list[Event]) -> None:
+        """The ``speeding`` events of this frame: ``stop`` holds the end reason codes."""
         st = self.state
         slots = r.slots
+        last = r.last
         st.flush()  # the events below read and write through slots
         for row, k in zip(*np.nonzero(stop), strict=True):
-            reason = "left_zone" if not inside[row, k] else "no_speed" if not ok[row] else "slowed"
+            reason = _END_REASONS[int(stop[row, k])]
             self._end(int(slots[row]), int(k), frame, reason, events)
         for row, k in zip(*np.nonzero(start), strict=True):
             slot = int(slots[row])
@@ -586,6 +675,31 @@ class SpeedAnalytics:
                 self._end(slot, k, frame, "end_of_stream", events)
             st.release(int(st.ids[slot]))
         return events
+
+
+def _nullable(values: np.ndarray, valid: np.ndarray) -> list[float | None]:
+    """``values`` as a list, with None where not ``valid``."""
+    out = values.tolist()
+    if np.count_nonzero(valid) < len(out):
+        out = [v if k else None for v, k in zip(out, valid.tolist(), strict=True)]
+    return out
+
+
+def speed_of(speeds: dict[str, list], track_id: int) -> dict[str, float | None] | None:
+    """One track's entry of ``result.extras["speed"]``: ``{"speed_kmh", "mean_kmh", "max_kmh",
+    "heading_deg"}``, or None when the track was not reported.
+
+    Examples
+    --------
+    >>> speed_of({"ids": [4, 9], "speed_kmh": [None, 30.0], "mean_kmh": [None, 28.0],
+    ...           "max_kmh": [None, 31.0], "heading_deg": [None, 90.0]}, 9)["speed_kmh"]
+    30.0
+    """
+    try:
+        row = speeds["ids"].index(track_id)
+    except ValueError:
+        return None
+    return {k: speeds[k][row] for k in ("speed_kmh", "mean_kmh", "max_kmh", "heading_deg")}
 
 
 def _opt(value: float) -> float | None:

@@ -47,7 +47,8 @@ from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics._slots import SlotState, box_list, rows_in
+from livetrack.analytics.kernels import resolve_backend
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
 
@@ -142,6 +143,10 @@ class StationaryAnalytics:
     ----------
     config : StationaryConfig, optional
         The parameters (default: :class:`StationaryConfig` defaults).
+    backend : str
+        ``"numba"`` (the per-frame update in one compiled kernel,
+        :mod:`livetrack.analytics.kernels`), ``"numpy"`` (vectorised over tracks) or
+        ``"auto"`` (numba when installed).  Both give the same events.
 
     Attributes
     ----------
@@ -162,7 +167,9 @@ class StationaryAnalytics:
     ([('stationary', 'start', 25)], {'stationary': 1, 'moving': 0, 'ids': [3]})
     """
 
-    def __init__(self, config: StationaryConfig | None = None) -> None:
+    def __init__(self, config: StationaryConfig | None = None, *, backend: str = "auto") -> None:
+        self._kernels = resolve_backend(backend, "StationaryAnalytics")
+        self.backend = "numpy" if self._kernels is None else "numba"
         config = StationaryConfig() if config is None else config
         if not isinstance(config, StationaryConfig):
             raise ConfigError(f"StationaryAnalytics: {config!r} is not a StationaryConfig")
@@ -205,23 +212,21 @@ class StationaryAnalytics:
         n_moving = 0
         ids: list[int] = []
         if len(tracks):
-            code = tracks.state
-            observed = code == _TRACKING
-            if self._classes is not None:
-                observed &= np.isin(tracks.class_id, self._classes)
-            if observed.all():
-                ids = tracks.id.tolist()
+            ids, rows = rows_in(tracks, (_TRACKING,))
+            if self._classes is not None and ids:
+                keep = np.isin(tracks.class_id if rows is None else tracks.class_id[rows],
+                               self._classes)
+                rows = np.flatnonzero(keep) if rows is None else rows[keep]
+                ids = tracks.id[rows].tolist()
+            if rows is None:
                 n_moving += self._step(ids, tracks.xyxy, tracks.score, tracks.class_id, frame, t,
                                        events)
-            elif observed.any():
-                rows = np.flatnonzero(observed)
-                ids = tracks.id[rows].tolist()
+            elif ids:
                 n_moving += self._step(ids, tracks.xyxy[rows], tracks.score[rows],
                                        tracks.class_id[rows], frame, t, events)
-            coasting = code == _RECOVERY
-            if coasting.any():
-                n_moving += sum(1 for tid in tracks.id[coasting].tolist()
-                                if tid not in self.stationary_ids)
+            coasting, _ = rows_in(tracks, (_RECOVERY,))
+            if coasting:
+                n_moving += sum(1 for tid in coasting if tid not in self.stationary_ids)
         if self.stationary_ids:  # stationary but unobserved for too long: end
             for tid in sorted(self.stationary_ids.difference(ids)):
                 slot = st.find(tid)
@@ -245,10 +250,13 @@ class StationaryAnalytics:
         """Update the observed tracks; the number of them that are not stationary."""
         cfg = self.config
         r = self.state.rows_for(ids)
+        if self._kernels is not None:
+            return self._step_numba(r, ids, xyxy, score, cls, frame, t, events)
+        x = np.asarray(xyxy, np.float64)
         still = r.still
         # beyond the period's tolerance (the release tolerance once stationary) on any side
         limit = np.where(still[:, None], r.rtol, r.tol)
-        beyond = (np.abs(xyxy - r.ref) > limit).view(np.uint32)[:, 0] != 0
+        beyond = (np.abs(x - r.ref) > limit).view(np.uint32)[:, 0] != 0
         gap = t - r.last_seen > cfg.max_gap_s  # seen again after too long: a new period
         restart = beyond | gap
         if not np.count_nonzero(restart):
@@ -261,7 +269,7 @@ class StationaryAnalytics:
                 still = still & ~moved
                 r.still = still
         if restart is not None:
-            boxes = xyxy[restart]
+            boxes = x[restart]
             wh = boxes[:, 2:] - boxes[:, :2]
             tol = np.maximum(cfg.tolerance * np.concatenate([wh, wh], axis=1), cfg.min_tolerance_px)
             r.ref[restart] = boxes
@@ -278,40 +286,66 @@ class StationaryAnalytics:
             r.start_at[start] = math.inf
             r.still = still | start
             for row in np.flatnonzero(start).tolist():
-                tid = ids[row]
-                self.stationary_ids.add(tid)
-                events.append(Event(
-                    "stationary", frame.index, t, tid,
-                    {"class_id": int(cls[row]), "score": round(float(score[row]), 4),
-                     "box": box_list(xyxy[row]), "duration_s": round(t - r.since[row], 6)},
-                    phase="start"))
+                self._start_event(ids[row], cls[row], score[row], xyxy[row], t - r.since[row],
+                                  frame, events)
             still = r.still
         return len(ids) - int(np.count_nonzero(still))
 
-    def _end_row(self, r: Any, row: int, frame: Frame, reason: str, events: list[Event]) -> None:
-        """End a stationary track of the working set (its box and times from last frame)."""
-        tid = r.ids[row]
-        self.stationary_ids.discard(tid)
+    def _step_numba(self, r: Any, ids: list[int], xyxy: np.ndarray, score: np.ndarray,
+                    cls: np.ndarray, frame: Frame, t: float, events: list[Event]) -> int:
+        """:meth:`_step` with the per-track arithmetic in one compiled kernel."""
+        cfg = self.config
+        n = len(ids)
+        ended, gap, started = (np.empty(n, bool) for _ in range(3))
+        end_since, end_last = np.empty(n), np.empty(n)
+        counts = self._kernels.still_update(
+            xyxy, r.ref, r.tol, r.rtol, r.since, r.start_at, r.last_seen, r.still, t,
+            cfg.max_gap_s, cfg.tolerance, cfg.min_tolerance_px, self._ratio, cfg.seconds,
+            ended, gap, end_since, end_last, started)
+        if counts >= 65536:
+            for row in np.flatnonzero(ended).tolist():
+                self._end_event(ids[row], r.cls[row], r.score[row], r.box[row],
+                                end_last[row] - end_since[row],
+                                "unseen" if gap[row] else "moved", frame, events)
+        r.box = xyxy
+        r.score = score
+        r.cls = cls
+        if counts % 65536:
+            for row in np.flatnonzero(started).tolist():
+                self._start_event(ids[row], cls[row], score[row], xyxy[row],
+                                  t - r.since[row], frame, events)
+        return n - int(np.count_nonzero(r.still))
+
+    def _start_event(self, tid: int, cls: Any, score: Any, box: np.ndarray, still_s: float,
+                     frame: Frame, events: list[Event]) -> None:
+        self.stationary_ids.add(tid)
         events.append(Event(
             "stationary", frame.index, float(frame.timestamp), tid,
-            {"class_id": int(r.cls[row]), "score": round(float(r.score[row]), 4),
-             "box": box_list(r.box[row]),
-             "duration_s": round(float(r.last_seen[row] - r.since[row]), 6), "reason": reason},
-            phase="end"))
+            {"class_id": int(cls), "score": round(float(score), 4), "box": box_list(box),
+             "duration_s": round(float(still_s), 6)},
+            phase="start"))
 
-    def _end(self, slot: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
-        st = self.state
-        tid = int(st.ids[slot])
-        st.still[slot] = False
+    def _end_event(self, tid: int, cls: Any, score: Any, box: np.ndarray, still_s: float,
+                   reason: str, frame: Frame | None, events: list[Event]) -> None:
         self.stationary_ids.discard(tid)
-        since, last = st.since[slot], st.last_seen[slot]
         events.append(Event(
             "stationary", frame.index if frame is not None else -1,
             float(frame.timestamp) if frame is not None else 0.0, tid,
-            {"class_id": int(st.cls[slot]), "score": round(float(st.score[slot]), 4),
-             "box": box_list(st.box[slot]), "duration_s": round(float(last - since), 6),
-             "reason": reason},
+            {"class_id": int(cls), "score": round(float(score), 4), "box": box_list(box),
+             "duration_s": round(float(still_s), 6), "reason": reason},
             phase="end"))
+
+    def _end_row(self, r: Any, row: int, frame: Frame, reason: str, events: list[Event]) -> None:
+        """End a stationary track of the working set (its box and times from last frame)."""
+        self._end_event(r.ids[row], r.cls[row], r.score[row], r.box[row],
+                        r.last_seen[row] - r.since[row], reason, frame, events)
+
+    def _end(self, slot: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
+        """End a stationary track through its slot."""
+        st = self.state
+        st.still[slot] = False
+        self._end_event(int(st.ids[slot]), st.cls[slot], st.score[slot], st.box[slot],
+                        st.last_seen[slot] - st.since[slot], reason, frame, events)
 
     def finish(self, frame: Frame | None) -> list[Event]:
         """End of stream: a ``stationary`` end (``reason`` ``"end_of_stream"``) for each open one."""

@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list
+from livetrack.analytics._slots import SlotState, box_list, rows_in
 from livetrack.analytics.geometry import (
     ANCHORS,
     AnchorSet,
@@ -56,6 +56,7 @@ from livetrack.analytics.geometry import (
     check_polygon,
     resolve_points,
 )
+from livetrack.analytics.kernels import edge_table, resolve_backend
 from livetrack.errors import ConfigError
 from livetrack.types import STATE_CODES, TRACK_ENDED, Event, Frame, FrameResult, TrackState
 
@@ -63,6 +64,7 @@ __all__ = ["Zone", "ZoneAnalytics"]
 
 _TRACKING = STATE_CODES.index(TrackState.TRACKING)
 _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
+_LIVE = (_TRACKING, _RECOVERY)  # confirmed tracks, seen or coasting
 
 
 
@@ -197,6 +199,10 @@ class ZoneAnalytics:
     ----------
     zones : sequence of Zone
         The zones (unique names); each is handled independently.
+    backend : str
+        ``"numba"`` (the per-frame update in one compiled kernel,
+        :mod:`livetrack.analytics.kernels`), ``"numpy"`` (vectorised over tracks x zones) or
+        ``"auto"`` (numba when installed).  Both give the same events.
 
     Attributes
     ----------
@@ -223,7 +229,9 @@ class ZoneAnalytics:
     [4]
     """
 
-    def __init__(self, zones: Sequence[Zone]) -> None:
+    def __init__(self, zones: Sequence[Zone], *, backend: str = "auto") -> None:
+        self._kernels = resolve_backend(backend, "ZoneAnalytics")
+        self.backend = "numpy" if self._kernels is None else "numba"
         zones = tuple(zones)
         if not zones:
             raise ConfigError("ZoneAnalytics needs at least one Zone")
@@ -246,6 +254,7 @@ class ZoneAnalytics:
         self._area_filter = bool((self._min_area > 0).any() or np.isfinite(self._max_area).any())
         self._score_filter = bool((self._min_score > 0).any())
         self._class_filter = any(z.classes is not None for z in zones)
+        self._filters = self._class_filter or self._area_filter or self._score_filter
         self._loiter = any(z.loiter_s is not None for z in zones)
         self._relative = any(z.units == "fractions" for z in zones)
         self._size: tuple[int, int] | None = None
@@ -271,6 +280,8 @@ class ZoneAnalytics:
         self._loitering: dict[str, set[int]] = {n: set() for n in self.names}
         self._snapshot: dict[str, Any] = {}
         self._dirty = True
+        self._changed: set[str] = set()  # zones whose snapshot entry is stale
+        self._bufs: dict[int, list[np.ndarray]] = {}
 
     # ------------------------------------------------------------------ per frame
     def update(self, result: FrameResult) -> list[Event]:
@@ -293,26 +304,37 @@ class ZoneAnalytics:
         if len(tracks):
             if self._relative and frame.size != self._size:
                 self._bind(frame.size)
-            state = tracks.state
-            live = (state == _TRACKING) | (state == _RECOVERY)
-            if live.all():
-                self._step(tracks.id, tracks.xyxy, tracks.class_id, tracks.score, frame, t, events)
-            elif live.any():
-                rows = np.flatnonzero(live)
-                self._step(tracks.id[rows], tracks.xyxy[rows], tracks.class_id[rows],
-                           tracks.score[rows], frame, t, events)
+            ids, rows = rows_in(tracks, _LIVE)
+            if rows is None:
+                self._step(ids, tracks.xyxy, tracks.class_id, tracks.score, frame, t, events)
+            elif ids:
+                self._step(ids, tracks.xyxy[rows], tracks.class_id[rows], tracks.score[rows],
+                           frame, t, events)
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self._close(e.track_id, frame, "track_ended", events)
         result.extras["zones"] = self._current()
         return events
 
-    def _step(self, ids: np.ndarray, xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
+    def _step(self, ids: list[int], xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
               frame: Frame, t: float, events: list[Event]) -> None:
-        r = self.state.rows_for(ids.tolist())
+        r = self.state.rows_for(ids)
         stale = r.cls != class_id
-        if stale.any():
+        if np.count_nonzero(stale):
             self._class_caches(r, np.flatnonzero(stale), class_id)
+        if self._kernels is not None:
+            toggled = self._buffer(len(ids), 0)
+            fire = self._kernels.zone_update(
+                xyxy, self._anchors.matrix, self._anchors.required,
+                self._edges, self._starts, self._filters, r.class_ok, self._min_area,
+                self._max_area, self._min_score, score, r.inside, r.pending, r.change_t,
+                self._inertia, self._exit_delay, r.loiter_at, t, toggled)
+            r.box = xyxy
+            r.score = score
+            r.last_seen.fill(t)
+            if fire:
+                self._fire(r, toggled, ids, class_id, score, xyxy, frame, t, events)
+            return
         each = self._test(xyxy)  # (n, U, Z)
         if self._anchors.single:
             geom = each[:, 0]
@@ -320,10 +342,11 @@ class ZoneAnalytics:
             geom = (each | ~self._anchors.required).all(axis=1)
         inside = r.inside
         hit = geom
-        if self._class_filter or self._area_filter or self._score_filter:
+        if self._filters:
             ok = r.class_ok
             if self._area_filter:
-                area = ((xyxy[:, 2] - xyxy[:, 0]) * (xyxy[:, 3] - xyxy[:, 1]))[:, None]
+                x = np.asarray(xyxy, np.float64)
+                area = ((x[:, 2] - x[:, 0]) * (x[:, 3] - x[:, 1]))[:, None]
                 ok = ok & (area >= self._min_area) & (area <= self._max_area)
             if self._score_filter:
                 ok = ok & (score[:, None] >= self._min_score)
@@ -344,30 +367,39 @@ class ZoneAnalytics:
         if fire:
             self._fire(r, toggled, ids, class_id, score, xyxy, frame, t, events)
 
-    def _fire(self, r: Any, toggled: np.ndarray, ids: np.ndarray, class_id: np.ndarray,
+    def _fire(self, r: Any, toggled: np.ndarray, ids: list[int], class_id: np.ndarray,
               score: np.ndarray, xyxy: np.ndarray, frame: Frame, t: float,
               events: list[Event]) -> None:
         """Apply this frame's entries, exits and loitering starts, and emit their events."""
-        inside = r.inside
-        enter = toggled & ~inside
-        leave = toggled & inside
-        r.pending[toggled] = 0
-        enter_before = r.enter_t
-        r.enter_t = np.where(enter, r.change_t, enter_before)
-        loiter_at = np.where(enter, r.change_t + r.thr, r.loiter_at)
-        loiter_at[leave] = math.inf
-        now_in = inside ^ toggled
-        loit = (loiter_at <= t) & now_in
-        loiter_at[loit] = math.inf
-        r.loiter_at = loiter_at
-        was_loit = r.loitering
-        r.loitering = (was_loit | loit) & now_in
-        ever_before = r.ever
-        r.ever = ever_before | enter
-        r.inside = now_in
+        if self._kernels is not None:
+            n = len(ids)
+            enter, leave, loit, inside, was_loit, ever_before = (
+                self._buffer(n, k) for k in range(1, 7))
+            enter_before = self._buffer(n, 7)
+            self._kernels.zone_apply(toggled, r.inside, r.pending, r.change_t, r.enter_t,
+                                     r.loiter_at, r.thr, r.loitering, r.ever, t, enter, leave,
+                                     loit, inside, was_loit, ever_before, enter_before)
+        else:
+            inside = r.inside
+            enter = toggled & ~inside
+            leave = toggled & inside
+            r.pending[toggled] = 0
+            enter_before = r.enter_t
+            r.enter_t = np.where(enter, r.change_t, enter_before)
+            loiter_at = np.where(enter, r.change_t + r.thr, r.loiter_at)
+            loiter_at[leave] = math.inf
+            now_in = inside ^ toggled
+            loit = (loiter_at <= t) & now_in
+            loiter_at[loit] = math.inf
+            r.loiter_at = loiter_at
+            was_loit = r.loitering
+            r.loitering = (was_loit | loit) & now_in
+            ever_before = r.ever
+            r.ever = ever_before | enter
+            r.inside = now_in
         fired = enter | leave | loit
         for row in np.flatnonzero(fired.any(axis=1)).tolist():
-            tid = int(ids[row])
+            tid = ids[row]
             cls = int(class_id[row])
             box = box_list(xyxy[row])
             sc = round(float(score[row]), 4)
@@ -382,12 +414,14 @@ class ZoneAnalytics:
                     ever = ever if name in ever else self._ordered([*ever, name])
                     self.members[name][tid] = cls
                     self._dirty = True
+                    self._changed.add(name)
                     events.append(Event("zone_enter", frame.index, t, tid,
                                         {**base, "before": before, "after": _where(cur, ever)},
                                         phase="start"))
                 if loit[row, z]:
                     self._loitering[name].add(tid)
                     self._dirty = True
+                    self._changed.add(name)
                     w = _where(cur, ever)
                     events.append(Event("loitering", frame.index, t, tid,
                                         {**base, "dwell_s": _secs(t - r.enter_t[row, z]),
@@ -411,6 +445,7 @@ class ZoneAnalytics:
         cur = [c for c in cur if c != name]
         self.members[name].pop(tid, None)
         self._dirty = True
+        self._changed.add(name)
         events.append(Event("zone_exit", index, t, tid,
                             {**base, "dwell_s": dwell, "reason": reason, "before": before,
                              "after": _where(cur, ever)}, phase="end"))
@@ -447,11 +482,22 @@ class ZoneAnalytics:
         return events
 
     # ------------------------------------------------------------------ helpers
+    def _buffer(self, n: int, k: int) -> np.ndarray:
+        """Kernel output array ``k`` for ``n`` tracks (bool, or float for ``k == 7``), reused."""
+        bufs = self._bufs.get(n)
+        if bufs is None:
+            shape = (n, len(self.zones))
+            bufs = [np.empty(shape, bool) for _ in range(7)] + [np.empty(shape)]
+            self._bufs[n] = bufs
+        return bufs[k]
+
     def _bind(self, frame_size: tuple[int, int]) -> None:
         """The polygons in pixels for frames of this size, and their test of boxes."""
         self._size = frame_size
-        self._polygons = PolygonSet([z.pixels(frame_size) for z in self.zones])
+        pixels = [z.pixels(frame_size) for z in self.zones]
+        self._polygons = PolygonSet(pixels)
         self._test = self._polygons.bind(self._anchors)
+        self._edges, self._starts = edge_table(pixels)
 
     def _class_caches(self, r: Any, rows: np.ndarray, class_id: np.ndarray) -> None:
         """Per-class filter and loitering threshold of the tracks whose class changed."""
@@ -470,10 +516,11 @@ class ZoneAnalytics:
         return [n for n in self.names if n in names]
 
     def _current(self) -> dict[str, Any]:
-        """The per-frame state for ``extras["zones"]`` (rebuilt only when it changed)."""
+        """The per-frame state for ``extras["zones"]`` (a new dict when it changed; the zones
+        that did not change keep their entry)."""
         if self._dirty:
-            snap = {}
-            for name in self.names:
+            snap = dict(self._snapshot)
+            for name in (self._changed if self._snapshot else self.names):
                 members = self.members[name]
                 by_class: dict[int, int] = {}
                 for c in members.values():
@@ -481,8 +528,9 @@ class ZoneAnalytics:
                 snap[name] = {"ids": sorted(members), "count": len(members),
                               "by_class": dict(sorted(by_class.items())),
                               "loitering": sorted(self._loitering[name])}
-            self._snapshot = snap
+            self._snapshot = {name: snap[name] for name in self.names}
             self._dirty = False
+            self._changed = set()
         return self._snapshot
 
 

@@ -7,8 +7,8 @@ One job: the :class:`HeatmapAnalytics` pipeline step, configured by a validated
   (``TRACKING``) adds one to the cell of its anchor point *once per time bucket* of
   ``bucket_s`` seconds, however long it stays there, so the map shows where objects go
   rather than how long a parked car stands (the "visit" occupancy maps of retail and
-  traffic analytics; no single paper is implemented).  Per frame only tracks that moved
-  to another cell, or entered a new bucket, reach Python.
+  traffic analytics; no single paper is implemented).  Each track's slot keeps, per cell,
+  the last bucket it counted in; only a track's first frame in a bucket reaches Python.
 - **Counts.** :class:`Counts` keeps, in memory, how many analytics events with a
   ``class_id`` started (or happened, for instants) per kind, zone or line, direction,
   class and time bucket -- ``zone_enter``, ``line_cross``, ``loitering``, ``stationary``,
@@ -214,15 +214,14 @@ class HeatmapAnalytics:
         self.heat = np.zeros((rows, cols), np.int64)
         self.counts = Counts(config.bucket_s)
         self._classes = None if config.classes is None else np.array(config.classes, np.int64)
+        never = np.iinfo(np.int64).min
         self.state = SlotState({
-            # (bucket, cell) of the last frame seen, as bucket * (cells + 1) + cell
-            "key": ((), np.int64, np.iinfo(np.int64).min),
+            "bucket": ((), np.int64, never),  # the bucket in which the track was counted
+        }, shared={
+            "visited": ((cols * rows,), np.int64, never),  # per cell: the bucket it counted in
         })
         i = ANCHORS.index(config.anchor)
         self._point = AnchorSet([ANCHORS[i]]).matrix  # (4, 2): box -> anchor point
-        self._bucket: int | None = None  # the current time bucket, and in it:
-        self._tracks_seen: set[int] = set()  # the tracks counted
-        self._cells_seen: set[tuple[int, int]] = set()  # the (track, cell) visits counted
 
     def density(self) -> np.ndarray:
         """:attr:`heat` as float32 in 0-1 (divided by its maximum; zeros when empty)."""
@@ -268,41 +267,30 @@ class HeatmapAnalytics:
         xyxy = tracks.xyxy if rows is None else tracks.xyxy[rows]
         r = self.state.rows_for(ids)
         ncols, nrows = self.config.grid
-        ncells = ncols * nrows
         w, h = frame.size
         bucket = counts.bucket(t)
+        st = self.state
         if self._kernels is not None:
-            key, changed = np.empty(len(ids), np.int64), np.empty(len(ids), bool)
-            if not self._kernels.heat_keys(xyxy, self._point, ncols / w, nrows / h, ncols, nrows,
-                                           bucket, r.key, key, changed):
+            new = np.empty(len(ids), bool)
+            if not self._kernels.heat_update(
+                    xyxy, self._point, ncols / w, nrows / h, ncols, nrows, bucket, r.slots,
+                    st.visited, self.heat.reshape(-1), r.bucket, new):
                 return
         else:
             x = np.asarray(xyxy, np.float64)
             c = np.floor(x @ self._point * (ncols / w, nrows / h)).astype(np.int64)  # (n, 2)
             inside = ((c >= 0) & (c < self.config.grid)).view(np.uint16)[:, 0] == 0x0101
-            # one number per (bucket, cell); ncells stands for "outside the frame"
-            key = np.where(inside, c[:, 1] * ncols + c[:, 0], ncells) + bucket * (ncells + 1)
-            changed = key != r.key
-            if not np.count_nonzero(changed):
+            s, cell = r.slots[inside], c[inside, 1] * ncols + c[inside, 0]
+            fresh = st.visited[s, cell] != bucket  # the track's first visit of the cell now
+            st.visited[s[fresh], cell[fresh]] = bucket
+            np.add.at(self.heat.reshape(-1), cell[fresh], 1)
+            new = r.bucket != bucket
+            if not np.count_nonzero(new):
                 return
+            r.bucket = np.where(new, bucket, r.bucket)
         cls = tracks.class_id if rows is None else tracks.class_id[rows]
-        r.key = key
-        if bucket != self._bucket:  # a new time bucket: every track and cell counts again
-            self._bucket = bucket
-            self._tracks_seen = set()
-            self._cells_seen = set()
-        first = bucket * (ncells + 1)  # the smallest key of this bucket
-        flat = self.heat.reshape(-1)
-        tracks_seen, cells_seen = self._tracks_seen, self._cells_seen
-        for row in np.flatnonzero(changed).tolist():
-            tid = ids[row]
-            if tid not in tracks_seen:
-                tracks_seen.add(tid)
-                counts.add("track", "", "", int(cls[row]), t)
-            cell = int(key[row]) - first
-            if cell < ncells and (tid, cell) not in cells_seen:
-                cells_seen.add((tid, cell))
-                flat[cell] += 1
+        for row in new.nonzero()[0].tolist():  # first frame of the track in this bucket
+            counts.add("track", "", "", int(cls[row]), t)
 
     def finish(self, frame: Any) -> list:
         """End of stream: nothing is owed (the heatmap and counts stay readable)."""

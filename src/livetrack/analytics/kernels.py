@@ -333,11 +333,15 @@ def speed_update(x, to_plane, plane_off, quad, slots, ring, sums, head, t_rel, f
     return count
 
 
-def heat_keys(x, point, sx, sy, ncols, nrows, bucket, keys, new_keys,
-              changed):  # pragma: no cover - run compiled
-    """Heatmap: the (bucket, cell) key of each track; returns how many changed."""
+def heat_update(x, point, sx, sy, ncols, nrows, bucket, slots, visited, heat, track_bucket,
+                new_bucket):  # pragma: no cover - run compiled
+    """Heatmap: one visit per track, grid cell and time bucket; the tracks new in the bucket.
+
+    ``visited[slot, cell]`` is the last bucket in which the track counted in the cell;
+    ``heat`` is the flat grid.  Returns the number of tracks seen for the first time in
+    this bucket (``new_bucket``).
+    """
     n = x.shape[0]
-    ncells = ncols * nrows
     count = 0
     for i in range(n):
         px = 0.0
@@ -347,12 +351,15 @@ def heat_keys(x, point, sx, sy, ncols, nrows, bucket, keys, new_keys,
             py += x[i, c] * point[c, 1]
         col = math.floor(px * sx)
         row = math.floor(py * sy)
-        cell = row * ncols + col if 0 <= col < ncols and 0 <= row < nrows else ncells
-        key = cell + bucket * (ncells + 1)
-        new_keys[i] = key
-        ch = key != keys[i]
-        changed[i] = ch
-        if ch:
+        if 0 <= col < ncols and 0 <= row < nrows:
+            cell = row * ncols + col
+            if visited[slots[i], cell] != bucket:
+                visited[slots[i], cell] = bucket
+                heat[cell] += 1
+        nb = track_bucket[i] != bucket
+        new_bucket[i] = nb
+        if nb:
+            track_bucket[i] = bucket
             count += 1
     return count
 
@@ -478,7 +485,7 @@ class Kernels(NamedTuple):
     line_update: object
     still_update: object
     speed_update: object
-    heat_keys: object
+    heat_update: object
     zones_inside: object
     speeding_update: object
     zone_apply: object
@@ -502,7 +509,7 @@ def numba_kernels() -> Kernels | None:
             for helper in (in_polygon, cuts_segment):  # the kernels call the compiled helpers
                 globals()[helper.__name__] = jit(helper)
             base = [jit(f) for f in (
-                zone_update, line_update, still_update, speed_update, heat_keys, zones_inside,
+                zone_update, line_update, still_update, speed_update, heat_update, zones_inside,
                 speeding_update, zone_apply, ring_advance)]
             for f in base:  # speed_frame calls four of them
                 globals()[f.py_func.__name__] = f

@@ -264,7 +264,7 @@ class StationaryAnalytics:
         else:
             moved = still & restart
             if np.count_nonzero(moved):  # end before the new period replaces the reference
-                for row in np.flatnonzero(moved).tolist():
+                for row in moved.nonzero()[0].tolist():
                     self._end_row(r, row, frame, "unseen" if gap[row] else "moved", events)
                 still = still & ~moved
                 r.still = still
@@ -285,7 +285,7 @@ class StationaryAnalytics:
         if np.count_nonzero(start):
             r.start_at[start] = math.inf
             r.still = still | start
-            for row in np.flatnonzero(start).tolist():
+            for row in start.nonzero()[0].tolist():
                 self._start_event(ids[row], cls[row], score[row], xyxy[row], t - r.since[row],
                                   frame, events)
             still = r.still
@@ -303,7 +303,7 @@ class StationaryAnalytics:
             cfg.max_gap_s, cfg.tolerance, cfg.min_tolerance_px, self._ratio, cfg.seconds,
             ended, gap, end_since, end_last, started)
         if counts >= 65536:
-            for row in np.flatnonzero(ended).tolist():
+            for row in ended.nonzero()[0].tolist():
                 self._end_event(ids[row], r.cls[row], r.score[row], r.box[row],
                                 end_last[row] - end_since[row],
                                 "unseen" if gap[row] else "moved", frame, events)
@@ -311,7 +311,7 @@ class StationaryAnalytics:
         r.score = score
         r.cls = cls
         if counts % 65536:
-            for row in np.flatnonzero(started).tolist():
+            for row in started.nonzero()[0].tolist():
                 self._start_event(ids[row], cls[row], score[row], xyxy[row],
                                   t - r.since[row], frame, events)
         return n - int(np.count_nonzero(r.still))

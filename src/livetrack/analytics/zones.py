@@ -398,14 +398,14 @@ class ZoneAnalytics:
             r.ever = ever_before | enter
             r.inside = now_in
         fired = enter | leave | loit
-        for row in np.flatnonzero(fired.any(axis=1)).tolist():
+        for row in fired.any(axis=1).nonzero()[0].tolist():
             tid = ids[row]
             cls = int(class_id[row])
             box = box_list(xyxy[row])
             sc = round(float(score[row]), 4)
-            cur = [self.names[z] for z in np.flatnonzero(inside[row])]
-            ever = [self.names[z] for z in np.flatnonzero(ever_before[row])]
-            for z in np.flatnonzero(fired[row]).tolist():
+            cur = [self.names[z] for z in inside[row].nonzero()[0].tolist()]
+            ever = [self.names[z] for z in ever_before[row].nonzero()[0].tolist()]
+            for z in fired[row].nonzero()[0].tolist():
                 name = self.names[z]
                 base = {"zone": name, "class_id": cls, "score": sc, "box": box}
                 if enter[row, z]:

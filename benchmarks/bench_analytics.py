@@ -9,9 +9,10 @@ and then.  The steps are those a deployment would run: ``ZoneAnalytics`` (10 zon
 with loitering), ``LineAnalytics`` (10 lines), ``StationaryAnalytics``, ``SpeedAnalytics``
 (a calibration over the frame, two zone speed limits) and ``HeatmapAnalytics``.  Prints the
 milliseconds per frame of each step and of all of them, median of several runs of
-``--frames`` frames.
+``--frames`` frames, for the numba backend (the default where numba is installed) and
+the numpy one.
 
-    python benchmarks/bench_analytics.py [--frames 2000] [--repeats 5]
+    python benchmarks/bench_analytics.py [--frames 2000] [--repeats 5] [--backend both]
 """
 
 from __future__ import annotations
@@ -85,45 +86,72 @@ def scene(n_frames: int, seed: int = 0) -> list[tuple[Tracks, list[int]]]:
         ids = generation * N_TRACKS + np.arange(N_TRACKS) + 1
         state = np.full(N_TRACKS, tracking, np.int8)
         state[(np.arange(N_TRACKS) % 10 == 3) & ((i // 7) % 9 == 0)] = recovery
-        ended = [int(tid) for tid, g in zip(ids.tolist(), ((i + 1 + offset) // LIFE).tolist(),
-                                              strict=True)
-                 if g != (tid - 1) // N_TRACKS]
-        tracks = Tracks(xyxy.astype(np.float32), id=ids, state=state,
-                        score=np.full(N_TRACKS, 0.9, np.float32),
-                        class_id=(np.arange(N_TRACKS) % 3).astype(np.int32))
+        ended = [
+            int(tid)
+            for tid, g in zip(ids.tolist(), ((i + 1 + offset) // LIFE).tolist(), strict=True)
+            if g != (tid - 1) // N_TRACKS
+        ]
+        tracks = Tracks(
+            xyxy.astype(np.float32),
+            id=ids,
+            state=state,
+            score=np.full(N_TRACKS, 0.9, np.float32),
+            class_id=(np.arange(N_TRACKS) % 3).astype(np.int32),
+        )
         out.append((tracks, ended))
     return out
 
 
-def build_steps() -> list[tuple[str, object]]:
+def build_steps(backend: str = "auto") -> list[tuple[str, object]]:
     """The five steps, configured as a deployment of 10 zones and 10 lines would be."""
     zones = []
     for k in range(10):
         cx, cy = 140 + (k % 5) * 250, 200 + (k // 5) * 320
         if k % 2:
-            poly = [[cx - 110, cy - 90], [cx + 110, cy - 90], [cx + 110, cy + 90], [cx - 110, cy + 90]]
+            poly = [
+                [cx - 110, cy - 90],
+                [cx + 110, cy - 90],
+                [cx + 110, cy + 90],
+                [cx - 110, cy + 90],
+            ]
         else:
-            poly = [[cx + 120 * np.cos(a), cy + 100 * np.sin(a)]
-                    for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
-        zones.append(Zone(f"z{k}", poly, inertia=3, exit_delay=3,
-                          loiter_s={0: 20.0, 1: 30.0} if k == 0 else None))
-    lines = [Line(f"l{k}", (60 + 120 * k, 80), (60 + 120 * k + 40, H - 80), min_frames=3)
-             for k in range(10)]
-    cal = Calibration([[0, H], [W, H], [W * 0.8, 0], [W * 0.2, 0]],
-                      [[0, 0], [40, 0], [40, 80], [0, 80]], name="bench")
+            poly = [
+                [cx + 120 * np.cos(a), cy + 100 * np.sin(a)]
+                for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)
+            ]
+        zones.append(
+            Zone(
+                f"z{k}",
+                poly,
+                inertia=3,
+                exit_delay=3,
+                loiter_s={0: 20.0, 1: 30.0} if k == 0 else None,
+            )
+        )
+    lines = [
+        Line(f"l{k}", (60 + 120 * k, 80), (60 + 120 * k + 40, H - 80), min_frames=3)
+        for k in range(10)
+    ]
+    cal = Calibration(
+        [[0, H], [W, H], [W * 0.8, 0], [W * 0.2, 0]],
+        [[0, 0], [40, 0], [40, 80], [0, 80]],
+        name="bench",
+    )
     limits = [SpeedLimit(zones[3], 30.0), SpeedLimit(zones[6], 40.0)]
     return [
-        ("zones", ZoneAnalytics(zones)),
-        ("lines", LineAnalytics(lines)),
-        ("stationary", StationaryAnalytics(StationaryConfig(seconds=5.0))),
-        ("speed", SpeedAnalytics(SpeedConfig(cal, limits=limits))),
-        ("heatmap", HeatmapAnalytics(HeatmapConfig(grid=(32, 18), bucket_s=60.0))),
+        ("zones", ZoneAnalytics(zones, backend=backend)),
+        ("lines", LineAnalytics(lines, backend=backend)),
+        ("stationary", StationaryAnalytics(StationaryConfig(seconds=5.0), backend=backend)),
+        ("speed", SpeedAnalytics(SpeedConfig(cal, limits=limits), backend=backend)),
+        ("heatmap", HeatmapAnalytics(HeatmapConfig(grid=(32, 18), bucket_s=60.0), backend=backend)),
     ]
 
 
-def run_once(frames: list[tuple[Tracks, list[int]]]) -> tuple[dict[str, float], int]:
+def run_once(
+    frames: list[tuple[Tracks, list[int]]], backend: str = "auto"
+) -> tuple[dict[str, float], int]:
     """Seconds per step over the frames, and the number of events."""
-    steps = build_steps()
+    steps = build_steps(backend)
     spent = dict.fromkeys((name for name, _ in steps), 0.0)
     image = np.zeros((H, W), np.uint8)
     empty = Detections.empty()
@@ -146,24 +174,39 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument(
+        "--backend",
+        default="both",
+        choices=["both", "numba", "numpy"],
+        help="the steps' backend (default: both, numba first)",
+    )
     args = ap.parse_args()
     frames = scene(args.frames)
-    with one_core():
-        run_once(frames[:100])  # warm up (imports, first allocations)
-        runs = [run_once(frames) for _ in range(max(1, args.repeats))]
+    for backend in ("numba", "numpy") if args.backend == "both" else (args.backend,):
+        with one_core():
+            run_once(frames[:100], backend)  # warm up (imports, compilation, allocations)
+            runs = [run_once(frames, backend) for _ in range(max(1, args.repeats))]
+        report(runs, args.frames, backend)
+    return 0
+
+
+def report(runs: list[tuple[dict[str, float], int]], n_frames: int, backend: str) -> None:
+    """Print the table of one backend."""
     names = list(runs[0][0])
-    per_step = {n: statistics.median(1e3 * r[0][n] / args.frames for r in runs) for n in names}
-    total = statistics.median(1e3 * sum(r[0].values()) / args.frames for r in runs)
-    print(f"analytics steps, {N_TRACKS} tracks, 10 zones, 10 lines, {W}x{H}: ms per frame, "
-          f"median of {len(runs)} runs of {args.frames} frames, one core of {cpu_name()}, "
-          f"numpy {np.__version__}; {runs[0][1]} events per run")
+    per_step = {n: statistics.median(1e3 * r[0][n] / n_frames for r in runs) for n in names}
+    total = statistics.median(1e3 * sum(r[0].values()) / n_frames for r in runs)
+    print(
+        f"analytics steps ({backend} backend), {N_TRACKS} tracks, 10 zones, 10 lines, "
+        f"{W}x{H}: ms per frame, median of {len(runs)} runs of {n_frames} frames, one core of "
+        f"{cpu_name()}, numpy {np.__version__}; {runs[0][1]} events per run"
+    )
     print()
     print("| step | ms / frame |")
     print("|---|---:|")
     for n in names:
         print(f"| {n} | {per_step[n]:.4f} |")
     print(f"| **total** | **{total:.4f}** |")
-    return 0
+    print()
 
 
 if __name__ == "__main__":

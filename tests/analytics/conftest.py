@@ -26,31 +26,46 @@ class Row:
 class Script:
     """Runs analytics steps over scripted frames, as the pipeline does.
 
-    ``frames[i]`` is the list of :class:`Row` (or of tuples of its fields) of frame i; ``ended[i]`` the ids that get a
-    ``track_ended`` event in frame i.  Timestamps are ``i / fps`` unless ``times`` is given.
+    ``frames[i]`` is the list of :class:`Row` (or of tuples of its fields) of frame i;
+    ``ended[i]`` the ids that get a ``track_ended`` event in frame i.  Timestamps are
+    ``i / fps`` unless ``times`` is given.
     """
 
     size: tuple[int, int] = (320, 240)
     fps: float = 25.0
     results: list[FrameResult] = field(default_factory=list)
 
-    def result(self, index: int, rows: Sequence[Row | tuple], timestamp: float | None = None,
-               ended: Sequence[int] = ()) -> FrameResult:
+    def result(
+        self,
+        index: int,
+        rows: Sequence[Row | tuple],
+        timestamp: float | None = None,
+        ended: Sequence[int] = (),
+    ) -> FrameResult:
         rows = [r if isinstance(r, Row) else Row(*r) for r in rows]
         image = np.zeros((self.size[1], self.size[0]), np.uint8)
         ts = index / self.fps if timestamp is None else timestamp
         if rows:
-            tracks = Tracks(np.array([r.box for r in rows], np.float32), id=[r.id for r in rows],
-                            state=Tracks.codes([r.state for r in rows]),
-                            score=[r.score for r in rows], class_id=[r.cls for r in rows])
+            tracks = Tracks(
+                np.array([r.box for r in rows], np.float32),
+                id=[r.id for r in rows],
+                state=Tracks.codes([r.state for r in rows]),
+                score=[r.score for r in rows],
+                class_id=[r.cls for r in rows],
+            )
         else:
             tracks = Tracks.empty()
         events = [Event(TRACK_ENDED, index, ts, tid, {}) for tid in ended]
         return FrameResult(Frame(image, index, ts), Detections.empty(), tracks, events)
 
-    def run(self, steps: Sequence, frames: Sequence[Sequence[Row | tuple]],
-            ended: dict[int, Sequence[int]] | None = None, times: Sequence[float] | None = None,
-            finish: bool = True) -> list[Event]:
+    def run(
+        self,
+        steps: Sequence,
+        frames: Sequence[Sequence[Row | tuple]],
+        ended: dict[int, Sequence[int]] | None = None,
+        times: Sequence[float] | None = None,
+        finish: bool = True,
+    ) -> list[Event]:
         """Every event the steps emit (the tracker's ``track_ended`` left out), finish included."""
         out: list[Event] = []
         ended = ended or {}

@@ -30,8 +30,12 @@ ELL = np.array([[0, 0], [5, 0], [5, 5], [10, 5], [10, 10], [0, 10]], float)
 def test_anchor_points_of_every_anchor():
     box = np.array([[2, 4, 6, 10]])
     expect = {
-        "bottom_center": [[4, 10]], "center": [[4, 7]], "top_left": [[2, 4]],
-        "top_right": [[6, 4]], "bottom_left": [[2, 10]], "bottom_right": [[6, 10]],
+        "bottom_center": [[4, 10]],
+        "center": [[4, 7]],
+        "top_left": [[2, 4]],
+        "top_right": [[6, 4]],
+        "bottom_left": [[2, 10]],
+        "bottom_right": [[6, 10]],
         "all_corners": [[2, 4], [6, 4], [2, 10], [6, 10]],
     }
     assert set(expect) == set(ANCHORS)
@@ -50,14 +54,19 @@ def test_anchor_set_shares_points_between_tests():
 
 
 def test_point_in_polygon_inside_outside_and_on_every_kind_of_boundary():
-    pts = np.array([
-        [5, 5],      # inside
-        [10, 5],     # on a vertical edge
-        [5, 10],     # on a horizontal edge
-        [0, 0],      # on a vertex
-        [10, 10],    # on a vertex
-        [10.0001, 5], [5, -0.0001], [11, 11], [-1, 5],  # outside
-    ])
+    pts = np.array(
+        [
+            [5, 5],  # inside
+            [10, 5],  # on a vertical edge
+            [5, 10],  # on a horizontal edge
+            [0, 0],  # on a vertex
+            [10, 10],  # on a vertex
+            [10.0001, 5],
+            [5, -0.0001],
+            [11, 11],
+            [-1, 5],  # outside
+        ]
+    )
     assert points_in_polygon(pts, SQUARE).tolist() == [True] * 5 + [False] * 4
     tri = np.array([[0, 0], [10, 0], [0, 10]], float)
     diag = np.array([[5, 5], [2.5, 7.5], [5.01, 5.01]])  # on the hypotenuse, twice; just outside
@@ -72,13 +81,25 @@ def test_concave_polygon_notch_is_outside():
 
 def test_point_in_polygon_agrees_with_opencv_on_random_points():
     rng = np.random.default_rng(0)
-    star = np.array([[50 + r * np.cos(a), 50 + r * np.sin(a)]
-                     for a, r in zip(np.linspace(0, 2 * np.pi, 10, endpoint=False),
-                                     [40, 15] * 5, strict=True)])
+    star = np.array(
+        [
+            [50 + r * np.cos(a), 50 + r * np.sin(a)]
+            for a, r in zip(
+                np.linspace(0, 2 * np.pi, 10, endpoint=False), [40, 15] * 5, strict=True
+            )
+        ]
+    )
     pts = rng.uniform(0, 100, (2000, 2))
     ours = points_in_polygon(pts, star)
-    cv = np.array([cv2.pointPolygonTest(star.astype(np.float32).reshape(-1, 1, 2),
-                                        (float(x), float(y)), False) >= 0 for x, y in pts])
+    cv = np.array(
+        [
+            cv2.pointPolygonTest(
+                star.astype(np.float32).reshape(-1, 1, 2), (float(x), float(y)), False
+            )
+            >= 0
+            for x, y in pts
+        ]
+    )
     assert ours.tolist() == cv.tolist()
     assert 200 < ours.sum() < 1800  # the test covers both answers
 
@@ -137,16 +158,22 @@ def _one_line_config_error(fn, *args, match, **kwargs) -> str:
 
 def test_check_polygon_rejects_each_problem_naming_the_zone():
     one = _one_line_config_error
-    assert "'bow'" in one(check_polygon, [[0, 0], [2, 2], [2, 0], [0, 2]], "bow",
-                          match="edges 0 and 2 cross")
+    assert "'bow'" in one(
+        check_polygon, [[0, 0], [2, 2], [2, 0], [0, 2]], "bow", match="edges 0 and 2 cross"
+    )
     one(check_polygon, [[0, 0], [10, 0], [5, 0], [5, 5]], "spike", match="intersects itself")
     one(check_polygon, [[0, 0], [1, 1], [2, 2]], "flat", match="zero area")
     one(check_polygon, [[0, 0], [1, 1], [2, 2], [3, 3]], "flat4", match="zero area")
     one(check_polygon, [[0, 0], [1, 1]], "two", match="at least 3")
     one(check_polygon, [[0, 0], [1, np.nan], [0, 1]], "nan", match="non-finite")
     one(check_polygon, [[0, 0], [1, 0], [1, 0], [0, 1]], "dup", match="repeats point 1")
-    one(check_polygon, [[0, 0], [1.5, 0], [1, 1]], "frac", units="fractions",
-        match=r"point \[1.5, 0.0\] is outside 0-1")
+    one(
+        check_polygon,
+        [[0, 0], [1.5, 0], [1, 1]],
+        "frac",
+        units="fractions",
+        match=r"point \[1.5, 0.0\] is outside 0-1",
+    )
     one(check_polygon, [[0, 0], [1, 0], [1, 1]], "u", units="metres", match="units 'metres'")
     one(check_polygon, "abc", "text", match="not a list|at least 3")
     ok = check_polygon([[0, 0], [1, 0], [1, 1]], "fine", units="fractions")
@@ -165,16 +192,36 @@ def test_check_line_rejects_zero_length_and_bad_points():
 
 def test_convex_shortcut_gives_the_crossing_number_answers_edges_included():
     rng = np.random.default_rng(2)
-    hexagon = np.array([[50 + 30 * np.cos(a), 40 + 20 * np.sin(a)]
-                        for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)])
-    twelve = np.array([[40 + 35 * np.cos(a), 45 + 30 * np.sin(a)]
-                       for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)])
-    star = np.array([[40 + r * np.cos(a), 40 + r * np.sin(a)]
-                     for a, r in zip(np.linspace(0, 2 * np.pi, 18, endpoint=False), [35, 12] * 9,
-                                     strict=True)])
+    hexagon = np.array(
+        [
+            [50 + 30 * np.cos(a), 40 + 20 * np.sin(a)]
+            for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)
+        ]
+    )
+    twelve = np.array(
+        [
+            [40 + 35 * np.cos(a), 45 + 30 * np.sin(a)]
+            for a in np.linspace(0, 2 * np.pi, 12, endpoint=False)
+        ]
+    )
+    star = np.array(
+        [
+            [40 + r * np.cos(a), 40 + r * np.sin(a)]
+            for a, r in zip(
+                np.linspace(0, 2 * np.pi, 18, endpoint=False), [35, 12] * 9, strict=True
+            )
+        ]
+    )
     # edge counts 4, 6, 6, 3, 12 (padded to 16) convex; 6, 18 (padded to 24) concave
-    polys = [SQUARE * 7, hexagon, hexagon[::-1] + 5, np.array([[0, 0], [60, 10], [20, 70]], float),
-             twelve, ELL * 6, star]
+    polys = [
+        SQUARE * 7,
+        hexagon,
+        hexagon[::-1] + 5,
+        np.array([[0, 0], [60, 10], [20, 70]], float),
+        twelve,
+        ELL * 6,
+        star,
+    ]
     assert [is_convex(p) for p in polys] == [True] * 5 + [False] * 2
     pts = [rng.uniform(-5, 85, (3000, 2))]
     for p in polys:  # points on every edge and every vertex

@@ -36,8 +36,14 @@ def test_a_moving_track_counts_each_cell_it_visits_once(script, at):
 
 def test_only_observed_tracks_of_the_chosen_classes(script, at):
     step = HeatmapAnalytics(HeatmapConfig(grid=(4, 3), classes=[2]))
-    frames = [[(1, at(40, 40), "tracking", 2), (2, at(120, 40), "tracking", 1),
-               (3, at(200, 40), TrackState.RECOVERY, 2), (4, at(280, 40), TrackState.LOCKING, 2)]]
+    frames = [
+        [
+            (1, at(40, 40), "tracking", 2),
+            (2, at(120, 40), "tracking", 1),
+            (3, at(200, 40), TrackState.RECOVERY, 2),
+            (4, at(280, 40), TrackState.LOCKING, 2),
+        ]
+    ]
     script.run([step], frames)
     assert step.heat[0].tolist() == [1, 0, 0, 0]
 
@@ -55,8 +61,13 @@ def test_counts_events_of_the_steps_before_per_name_direction_class_and_bucket(s
     heat = HeatmapAnalytics(HeatmapConfig(bucket_s=1.0))
     # track 1 (class 3) crosses from the zone to the right at frame 3; track 2 (class 5)
     # crosses back at frame 30 (second bucket)
-    frames = [[(1, at(150 if i < 3 else 170, 100), "tracking", 3),
-               (2, at(170 if i < 30 else 150, 150), "tracking", 5)] for i in range(40)]
+    frames = [
+        [
+            (1, at(150 if i < 3 else 170, 100), "tracking", 3),
+            (2, at(170 if i < 30 else 150, 150), "tracking", 5),
+        ]
+        for i in range(40)
+    ]
     script.run([zones, lines, heat], frames)
     c = heat.counts
     assert c.total("zone_enter", name="pad") == 2
@@ -65,8 +76,14 @@ def test_counts_events_of_the_steps_before_per_name_direction_class_and_bucket(s
     assert c.total("line_cross", direction="a_to_b", class_id=5, start_s=1.0, end_s=2.0) == 1
     assert c.total("track") == 4  # two tracks in each of two buckets
     rows = c.rows()
-    assert {"kind": "line_cross", "name": "mid", "direction": "a_to_b", "class_id": 5,
-            "start_s": 1.0, "count": 1} in rows
+    assert {
+        "kind": "line_cross",
+        "name": "mid",
+        "direction": "a_to_b",
+        "class_id": 5,
+        "start_s": 1.0,
+        "count": 1,
+    } in rows
     assert len(c) == len(rows) and dict(iter(c))
 
 
@@ -77,13 +94,16 @@ def test_counts_buckets():
     assert c.total(start_s=0, end_s=60) == 3 and c.total(start_s=60) == 0
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"grid": (0, 3)}, r"grid=\(0, 3\) must be two integers >= 1"),
-    ({"grid": 8}, "grid=8"),
-    ({"bucket_s": 0}, "bucket_s=0"),
-    ({"anchor": "all_corners"}, "anchor='all_corners' must be one point"),
-    ({"classes": []}, "classes is empty"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"grid": (0, 3)}, r"grid=\(0, 3\) must be two integers >= 1"),
+        ({"grid": 8}, "grid=8"),
+        ({"bucket_s": 0}, "bucket_s=0"),
+        ({"anchor": "all_corners"}, "anchor='all_corners' must be one point"),
+        ({"classes": []}, "classes is empty"),
+    ],
+)
 def test_config_errors(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         HeatmapConfig(**kwargs)

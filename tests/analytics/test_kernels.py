@@ -66,38 +66,77 @@ def scene(n_frames: int, seed: int):
         state[(np.arange(N) % 5 == 1) & ((i // 9) % 4 == 0)] = recovery
         state[(i % life) < 2] = locking
         visible = rng.uniform(size=N) > 0.05  # some tracks are not reported now and then
-        ended = [int(t) for t, g in zip(ids.tolist(), ((i + 1) // life).tolist(), strict=True)
-                 if g != t // 100]
-        tracks = Tracks(xyxy[visible].astype(np.float32), id=ids[visible], state=state[visible],
-                        score=rng.uniform(0.3, 1.0, N)[visible].astype(np.float32),
-                        class_id=(np.arange(N) % 3)[visible])
+        ended = [
+            int(t)
+            for t, g in zip(ids.tolist(), ((i + 1) // life).tolist(), strict=True)
+            if g != t // 100
+        ]
+        tracks = Tracks(
+            xyxy[visible].astype(np.float32),
+            id=ids[visible],
+            state=state[visible],
+            score=rng.uniform(0.3, 1.0, N)[visible].astype(np.float32),
+            class_id=(np.arange(N) % 3)[visible],
+        )
         yield tracks, ended
 
 
 def steps(backend: str) -> list:
     zones = [
-        Zone("a", [[100, 100], [300, 100], [300, 300], [100, 300]], inertia=2, exit_delay=3,
-             loiter_s={0: 1.0, 2: 2.0}),
-        Zone("hex", [[320 + 90 * math.cos(a), 240 + 70 * math.sin(a)]
-                     for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)], anchor="center"),
-        Zone("ell", [[0.5, 0.5], [0.9, 0.5], [0.9, 0.95], [0.6, 0.95], [0.6, 0.7], [0.5, 0.7]],
-             units="fractions", inertia=1, exit_delay=1, loiter_s=0.5),
-        Zone("cars", [[0, 0], [640, 0], [640, 240], [0, 240]], classes=[1], min_area=900,
-             min_score=0.5, anchor="all_corners", inertia=3),
+        Zone(
+            "a",
+            [[100, 100], [300, 100], [300, 300], [100, 300]],
+            inertia=2,
+            exit_delay=3,
+            loiter_s={0: 1.0, 2: 2.0},
+        ),
+        Zone(
+            "hex",
+            [
+                [320 + 90 * math.cos(a), 240 + 70 * math.sin(a)]
+                for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)
+            ],
+            anchor="center",
+        ),
+        Zone(
+            "ell",
+            [[0.5, 0.5], [0.9, 0.5], [0.9, 0.95], [0.6, 0.95], [0.6, 0.7], [0.5, 0.7]],
+            units="fractions",
+            inertia=1,
+            exit_delay=1,
+            loiter_s=0.5,
+        ),
+        Zone(
+            "cars",
+            [[0, 0], [640, 0], [640, 240], [0, 240]],
+            classes=[1],
+            min_area=900,
+            min_score=0.5,
+            anchor="all_corners",
+            inertia=3,
+        ),
     ]
     lines = [
         Line("v", (320, 20), (320, 460), min_frames=2),
         Line("h", (0.1, 0.5), (0.9, 0.5), units="fractions", min_frames=3, once_per_track=True),
         Line("box", (150, 50), (500, 420), anchor="all_corners", min_frames=2, classes=[0, 2]),
     ]
-    cal = Calibration([[0, H], [W, H], [0.8 * W, 0], [0.2 * W, 0]],
-                      [[0, 0], [20, 0], [20, 60], [0, 60]])
+    cal = Calibration(
+        [[0, H], [W, H], [0.8 * W, 0], [0.2 * W, 0]], [[0, 0], [20, 0], [20, 60], [0, 60]]
+    )
     return [
         ZoneAnalytics(zones, backend=backend),
         LineAnalytics(lines, backend=backend),
         StationaryAnalytics(StationaryConfig(seconds=1.5, max_gap_s=0.3), backend=backend),
-        SpeedAnalytics(SpeedConfig(cal, limits=[SpeedLimit(zones[1], 8.0), SpeedLimit("a", 6.0)],
-                                   max_kmh=80, release_kmh=1.0), backend=backend),
+        SpeedAnalytics(
+            SpeedConfig(
+                cal,
+                limits=[SpeedLimit(zones[1], 8.0), SpeedLimit("a", 6.0)],
+                max_kmh=80,
+                release_kmh=1.0,
+            ),
+            backend=backend,
+        ),
         HeatmapAnalytics(HeatmapConfig(grid=(16, 12), bucket_s=3.0), backend=backend),
     ]
 
@@ -110,8 +149,9 @@ def run(backend: str, seed: int):
     last = None
     for i, (tracks, ended) in enumerate(scene(500, seed)):
         last = Frame(image, i, i / 25)
-        result = FrameResult(last, Detections.empty(), tracks,
-                             [Event(TRACK_ENDED, i, i / 25, t, {}) for t in ended])
+        result = FrameResult(
+            last, Detections.empty(), tracks, [Event(TRACK_ENDED, i, i / 25, t, {}) for t in ended]
+        )
         for step in pipeline_steps:
             result.events.extend(step.update(result))
         events += [e for e in result.events if e.kind != TRACK_ENDED]
@@ -162,6 +202,8 @@ def test_backend_choice_errors(backend):
 
 
 def test_edge_table_layout(backend):
-    edges, starts = edge_table([np.array([[0, 0], [4, 0], [4, 3]]), np.array([[0, 0], [1, 0], [0, 1]])])
+    edges, starts = edge_table(
+        [np.array([[0, 0], [4, 0], [4, 3]]), np.array([[0, 0], [1, 0], [0, 1]])]
+    )
     assert edges.shape == (6, 11) and starts.tolist() == [0, 3, 6]
     assert edges[1, :4].tolist() == [4, 0, 0, 3]  # from (4, 0), edge vector (0, 3)

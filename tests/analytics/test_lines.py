@@ -28,10 +28,14 @@ def test_crossing_down_is_a_to_b_and_fires_on_the_min_frames_th_frame(script, at
     events = script.run([step], walk([100, 105, 110, 115, 125, 130, 135, 140], at))
     assert brief(events) == [("line_cross", 6, 1, "gate", "a_to_b")]
     e = events[0]
-    assert e.phase == "instant" and e.data["class_id"] == 0 and e.data["box"] == [145, 115, 155, 135]
+    assert (
+        e.phase == "instant" and e.data["class_id"] == 0 and e.data["box"] == [145, 115, 155, 135]
+    )
     assert step.counts == {"gate": {"a_to_b": {0: 1}, "b_to_a": {}}}
     assert script.results[-1].extras["lines"]["gate"] == {
-        "a_to_b": {"total": 1, "by_class": {0: 1}}, "b_to_a": {"total": 0, "by_class": {}}}
+        "a_to_b": {"total": 1, "by_class": {0: 1}},
+        "b_to_a": {"total": 0, "by_class": {}},
+    }
 
 
 def test_crossing_up_is_b_to_a_and_names_are_configurable(script, at):
@@ -59,7 +63,9 @@ def test_cross_and_come_back_counts_twice_or_once_per_track(script, at):
     ys = [100, 104, 108, 130, 134, 138, 110, 106, 102]
     twice = LineAnalytics([Line(**GATE, min_frames=3)])
     assert brief(script.run([twice], walk(ys, at))) == [
-        ("line_cross", 5, 1, "gate", "a_to_b"), ("line_cross", 8, 1, "gate", "b_to_a")]
+        ("line_cross", 5, 1, "gate", "a_to_b"),
+        ("line_cross", 8, 1, "gate", "b_to_a"),
+    ]
     once = LineAnalytics([Line(**GATE, min_frames=3, once_per_track=True)])
     assert brief(script.run([once], walk(ys, at))) == [("line_cross", 5, 1, "gate", "a_to_b")]
     # another track is counted again
@@ -95,7 +101,9 @@ def test_crossing_near_the_frame_edge(script, at):
     step = LineAnalytics([Line("bottom", (0, 225), (320, 225), min_frames=2)])
     frames = [[(1, at(319.5, y)), (2, at(0.2, y)), (3, at(320, y))] for y in (215, 220, 230, 236)]
     events = script.run([step], frames, ended={3: [1, 2, 3]})
-    assert sorted(brief(events)) == [("line_cross", 3, tid, "bottom", "a_to_b") for tid in (1, 2, 3)]
+    assert sorted(brief(events)) == [
+        ("line_cross", 3, tid, "bottom", "a_to_b") for tid in (1, 2, 3)
+    ]
     assert len(step.state) == 0  # ended tracks free their slots
 
 
@@ -110,8 +118,12 @@ def test_unconfirmed_tracks_count_nothing(script, at):
 
 def test_crossing_while_coasting_counts_when_seen_again(script, at):
     step = LineAnalytics([Line(**GATE, min_frames=2)])
-    frames = (walk([100, 105, 110], at) + walk([118, 126, 134], at, state=RECOVERY) + [[]]
-              + walk([150, 155], at))
+    frames = (
+        walk([100, 105, 110], at)
+        + walk([118, 126, 134], at, state=RECOVERY)
+        + [[]]
+        + walk([150, 155], at)
+    )
     assert brief(script.run([step], frames)) == [("line_cross", 8, 1, "gate", "a_to_b")]
 
 
@@ -123,15 +135,25 @@ def test_all_corners_needs_the_whole_box_across_and_straddling_is_neutral(script
 
 
 def test_counts_per_class_and_direction_with_a_class_filter(script, at):
-    step = LineAnalytics([Line(**GATE, min_frames=1), Line("cars", (50, 120), (250, 120),
-                                                          min_frames=1, classes=[2])])
+    step = LineAnalytics(
+        [Line(**GATE, min_frames=1), Line("cars", (50, 120), (250, 120), min_frames=1, classes=[2])]
+    )
     down, up = [100, 140], [140, 100]
-    frames = [a + b + c for a, b, c in zip(walk(down, at, tid=1, cls=1), walk(down, at, tid=2, cls=2),
-                                           walk(up, at, tid=3, cls=2), strict=True)]
+    frames = [
+        a + b + c
+        for a, b, c in zip(
+            walk(down, at, tid=1, cls=1),
+            walk(down, at, tid=2, cls=2),
+            walk(up, at, tid=3, cls=2),
+            strict=True,
+        )
+    ]
     events = script.run([step], frames)
     assert len(events) == 5
-    assert step.counts == {"gate": {"a_to_b": {1: 1, 2: 1}, "b_to_a": {2: 1}},
-                           "cars": {"a_to_b": {2: 1}, "b_to_a": {2: 1}}}
+    assert step.counts == {
+        "gate": {"a_to_b": {1: 1, 2: 1}, "b_to_a": {2: 1}},
+        "cars": {"a_to_b": {2: 1}, "b_to_a": {2: 1}},
+    }
     assert script.results[-1].extras["lines"]["cars"]["a_to_b"] == {"total": 1, "by_class": {2: 1}}
 
 
@@ -141,16 +163,19 @@ def test_fraction_line_resolved_with_the_frame_size(script, at):
     assert brief(events) == [("line_cross", 1, 1, "mid", "b_to_a")]
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"a": (10, 10), "b": (10, 10)}, "'l': A and B are the same point"),
-    ({"a": (0.5, 0.5), "b": (0.5, 0.5), "units": "fractions"}, "zero-length line"),
-    ({"a": (0, 0), "b": (2, 1), "units": "fractions"}, "outside 0-1"),
-    ({"min_frames": 0}, "min_frames=0 must be an integer >= 1"),
-    ({"directions": ("in", "in")}, "two different names"),
-    ({"directions": "in"}, "two different names"),
-    ({"anchor": "head"}, "anchor 'head'"),
-    ({"once_per_track": 1}, "once_per_track=1"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"a": (10, 10), "b": (10, 10)}, "'l': A and B are the same point"),
+        ({"a": (0.5, 0.5), "b": (0.5, 0.5), "units": "fractions"}, "zero-length line"),
+        ({"a": (0, 0), "b": (2, 1), "units": "fractions"}, "outside 0-1"),
+        ({"min_frames": 0}, "min_frames=0 must be an integer >= 1"),
+        ({"directions": ("in", "in")}, "two different names"),
+        ({"directions": "in"}, "two different names"),
+        ({"anchor": "head"}, "anchor 'head'"),
+        ({"once_per_track": 1}, "once_per_track=1"),
+    ],
+)
 def test_line_config_errors_are_one_line(kwargs, match):
     args = {"name": "l", "a": (0, 0), "b": (10, 0), **kwargs}
     with pytest.raises(ConfigError, match=match) as info:

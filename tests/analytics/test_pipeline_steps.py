@@ -71,35 +71,61 @@ def truth_crossings(seed: int) -> collections.Counter:
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_every_step_runs_in_a_pipeline_and_counts_match_the_truth(seed, backend):
-    zones = ZoneAnalytics([
-        Zone("left", [[0, 0], [0.5, 0], [0.5, 1], [0, 1]], units="fractions", inertia=2,
-             exit_delay=2, loiter_s=1.0),
-        Zone("bottom", [[0, 0.5], [1, 0.5], [1, 1], [0, 1]], units="fractions", inertia=2,
-             exit_delay=2),
-    ])
+    zones = ZoneAnalytics(
+        [
+            Zone(
+                "left",
+                [[0, 0], [0.5, 0], [0.5, 1], [0, 1]],
+                units="fractions",
+                inertia=2,
+                exit_delay=2,
+                loiter_s=1.0,
+            ),
+            Zone(
+                "bottom",
+                [[0, 0.5], [1, 0.5], [1, 1], [0, 1]],
+                units="fractions",
+                inertia=2,
+                exit_delay=2,
+            ),
+        ]
+    )
     lines = LineAnalytics([Line("mid", (0.5, 0), (0.5, 1), units="fractions", min_frames=2)])
     stationary = StationaryAnalytics(StationaryConfig(seconds=1.0))
-    cal = Calibration([[0, 0], [320, 0], [320, 240], [0, 240]], [[0, 0], [32, 0], [32, 24], [0, 24]])
+    cal = Calibration(
+        [[0, 0], [320, 0], [320, 240], [0, 240]], [[0, 0], [32, 0], [32, 24], [0, 24]]
+    )
     speed = SpeedAnalytics(SpeedConfig(cal, limits=[SpeedLimit("bottom", 5.0)]))
     heat = HeatmapAnalytics(HeatmapConfig(grid=(8, 6), bucket_s=2.0))
     steps = [zones, lines, stationary, speed, heat]
     assert {s.backend for s in steps} == {backend}
     sink = Collect()
     with open_source(SPEC.format(seed=seed)) as src:
-        stats = livetrack.Pipeline(src, livetrack.MotionDetector(),
-                                   livetrack.MultiTracker.for_motion(), steps, [sink]).run()
+        stats = livetrack.Pipeline(
+            src, livetrack.MotionDetector(), livetrack.MultiTracker.for_motion(), steps, [sink]
+        ).run()
     assert stats.frames == 200
     assert all({"zones", "lines", "stationary", "speed"} <= set(x) for x in sink.extras)
     kinds = collections.Counter((e.kind, e.phase) for e in sink.events)
     assert kinds["zone_enter", "start"] >= 2  # objects walk through both zones
     # every visit, loitering, stationary and speeding period that starts also ends
-    for kind, first, last in [("zone_enter", "start", "end"), ("loitering", "start", "end"),
-                              ("stationary", "start", "end"), ("speeding", "start", "end")]:
-        opened = collections.Counter((e.track_id, e.data.get("zone")) for e in sink.events
-                                     if e.kind == kind and e.phase == first)
+    for kind, first, last in [
+        ("zone_enter", "start", "end"),
+        ("loitering", "start", "end"),
+        ("stationary", "start", "end"),
+        ("speeding", "start", "end"),
+    ]:
+        opened = collections.Counter(
+            (e.track_id, e.data.get("zone"))
+            for e in sink.events
+            if e.kind == kind and e.phase == first
+        )
         end_kind = "zone_exit" if kind == "zone_enter" else kind
-        closed = collections.Counter((e.track_id, e.data.get("zone")) for e in sink.events
-                                     if e.kind == end_kind and e.phase == last)
+        closed = collections.Counter(
+            (e.track_id, e.data.get("zone"))
+            for e in sink.events
+            if e.kind == end_kind and e.phase == last
+        )
         assert opened == closed, kind
     # crossings against the truth: equal on seeds 1-4 when measured (tracker fragments could
     # add or lose one; the margin allows one per direction)

@@ -56,7 +56,11 @@ def test_homography_recovers_the_camera():
     assert np.allclose(h, inv / inv[2, 2], rtol=1e-9, atol=1e-12)
     assert np.allclose(CAL.to_world(IMAGE), WORLD, atol=1e-9)
     assert CAL.covers(np.array([[160, 200], [40, 240], [30, 240], [160, 100]])).tolist() == [
-        True, True, False, False]
+        True,
+        True,
+        False,
+        False,
+    ]
 
 
 @pytest.mark.parametrize("kmh", [5, 30, 80, 150])
@@ -85,7 +89,9 @@ def test_speed_within_5_percent_on_whole_pixel_boxes(script, kmh, heading, centr
     world = drive(centre, kmh, heading, 30)
     world -= (world[-1] - world[0]) / 2
     script.run([step], frames_of(world, rounded=True))
-    assert speed_of(script.results[-1].extras["speed"], 1)["speed_kmh"] == pytest.approx(kmh, rel=0.05)
+    assert speed_of(script.results[-1].extras["speed"], 1)["speed_kmh"] == pytest.approx(
+        kmh, rel=0.05
+    )
 
 
 def test_speed_waits_for_the_window_and_is_none_outside_the_calibrated_area(script):
@@ -100,10 +106,19 @@ def test_speed_waits_for_the_window_and_is_none_outside_the_calibrated_area(scri
     assert speed_of(speeds[19], 1)["speed_kmh"] == pytest.approx(36)  # from frame 8: 8 / 25 s
     assert speed_of(speeds[20], 1)["speed_kmh"] is None
     assert speed_of(speeds[20], 1)["max_kmh"] == pytest.approx(36)
-    assert speed_of(speeds[21], 2) == {"speed_kmh": None, "mean_kmh": None, "max_kmh": None,
-                                       "heading_deg": None}
-    assert speeds[21] == {"ids": [2], "speed_kmh": [None], "mean_kmh": [None],
-                          "max_kmh": [None], "heading_deg": [None]}
+    assert speed_of(speeds[21], 2) == {
+        "speed_kmh": None,
+        "mean_kmh": None,
+        "max_kmh": None,
+        "heading_deg": None,
+    }
+    assert speeds[21] == {
+        "ids": [2],
+        "speed_kmh": [None],
+        "mean_kmh": [None],
+        "max_kmh": [None],
+        "heading_deg": [None],
+    }
 
 
 def test_speed_is_capped(script):
@@ -140,7 +155,9 @@ def test_speeding_starts_over_the_limit_and_ends_when_it_slows(script):
     assert start.data["heading_deg"] == pytest.approx(90)
     below = next(i for i in range(40, 90) if speeds[i] < 48)
     assert end.frame == below and end.data["reason"] == "slowed"
-    assert speeds[below - 1] >= 48 and end.data["speed_kmh"] == pytest.approx(speeds[below], abs=1e-3)
+    assert speeds[below - 1] >= 48 and end.data["speed_kmh"] == pytest.approx(
+        speeds[below], abs=1e-3
+    )
     assert end.data["max_kmh"] == pytest.approx(70)
     assert end.data["duration_s"] == pytest.approx((below - first) / 25)
 
@@ -155,8 +172,11 @@ def test_speeding_ends_when_leaving_the_zone_or_the_track(script):
     frames[-1] = []
     events = script.run([step], frames, ended=ended)
     assert [(e.track_id, e.phase, e.frame, e.data.get("reason")) for e in events] == [
-        (1, "start", 8, None), (1, "end", out, "left_zone"),
-        (2, "start", 48, None), (2, "end", 59, "track_ended")]
+        (1, "start", 8, None),
+        (1, "end", out, "left_zone"),
+        (2, "start", 48, None),
+        (2, "end", 59, "track_ended"),
+    ]
 
 
 def test_speed_limit_by_zone_name_reads_the_zone_step(script):
@@ -164,39 +184,47 @@ def test_speed_limit_by_zone_name_reads_the_zone_step(script):
     step = SpeedAnalytics(SpeedConfig(CAL, limits=[SpeedLimit("lot", 30)]))
     events = script.run([zones, step], frames_of(drive((10, 30), 40, 90, 20)))
     assert [(e.kind, e.phase, e.frame) for e in events if e.kind == "speeding"] == [
-        ("speeding", "start", 8), ("speeding", "end", 19)]
+        ("speeding", "start", 8),
+        ("speeding", "end", 19),
+    ]
     assert events[-1].data["reason"] == "end_of_stream"
     lonely = SpeedAnalytics(SpeedConfig(CAL, limits=[SpeedLimit("lot", 30)]))
     with pytest.raises(ConfigError, match="speed limit zone 'lot' is not in result.extras"):
         script.run([lonely], frames_of(drive((10, 30), 40, 90, 2)))
 
 
-@pytest.mark.parametrize(("image", "world", "match"), [
-    ([[0, 0], [10, 10], [20, 20], [0, 30]], WORLD, "image points 0, 1 and 2 are collinear"),
-    (IMAGE, [[0, 0], [1, 0], [2, 0], [0, 1]], "world points 0, 1 and 2 are collinear"),
-    ([[0, 0], [10, 0], [10, 0], [0, 10]], WORLD, "image points 1 and 2 are the same"),
-    ([[0, 0], [10, 0], [10, np.nan], [0, 10]], WORLD, "image points have a non-finite value"),
-    (IMAGE, [[0, 0], [1, 0], [1, np.inf], [0, 1]], "world points have a non-finite value"),
-    ([[0, 0], [10, 0], [10, 10]], WORLD, "image points must be four"),
-    ([[0, 0], [10, 10], [10, 0], [0, 10]], WORLD, "image points make a self-intersecting"),
-    (IMAGE, WORLD[[0, 1, 3, 2]], "world points make a self-intersecting"),
-    ([[0, 0], [10, 0], [10, 10], [7, 3]], WORLD, "folds the area through the horizon"),
-])
+@pytest.mark.parametrize(
+    ("image", "world", "match"),
+    [
+        ([[0, 0], [10, 10], [20, 20], [0, 30]], WORLD, "image points 0, 1 and 2 are collinear"),
+        (IMAGE, [[0, 0], [1, 0], [2, 0], [0, 1]], "world points 0, 1 and 2 are collinear"),
+        ([[0, 0], [10, 0], [10, 0], [0, 10]], WORLD, "image points 1 and 2 are the same"),
+        ([[0, 0], [10, 0], [10, np.nan], [0, 10]], WORLD, "image points have a non-finite value"),
+        (IMAGE, [[0, 0], [1, 0], [1, np.inf], [0, 1]], "world points have a non-finite value"),
+        ([[0, 0], [10, 0], [10, 10]], WORLD, "image points must be four"),
+        ([[0, 0], [10, 10], [10, 0], [0, 10]], WORLD, "image points make a self-intersecting"),
+        (IMAGE, WORLD[[0, 1, 3, 2]], "world points make a self-intersecting"),
+        ([[0, 0], [10, 0], [10, 10], [7, 3]], WORLD, "folds the area through the horizon"),
+    ],
+)
 def test_calibration_errors_are_one_line(image, world, match):
     with pytest.raises(ConfigError, match=match) as info:
         Calibration(image, world, name="north")
     assert "\n" not in str(info.value) and "'north'" in str(info.value)
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"window_s": 0}, "window_s=0"),
-    ({"min_span_s": 2.0}, "min_span_s=2.0 is longer than window_s"),
-    ({"max_kmh": -5}, "max_kmh=-5"),
-    ({"max_samples": 1}, "max_samples=1"),
-    ({"limits": [SpeedLimit("a", 30), SpeedLimit("a", 40)]}, "a zone has two limits"),
-    ({"limits": [("a", 30)]}, "is not a SpeedLimit"),
-    ({"calibration": "cam"}, "calibration='cam' must be a Calibration"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"window_s": 0}, "window_s=0"),
+        ({"min_span_s": 2.0}, "min_span_s=2.0 is longer than window_s"),
+        ({"max_kmh": -5}, "max_kmh=-5"),
+        ({"max_samples": 1}, "max_samples=1"),
+        ({"limits": [SpeedLimit("a", 30), SpeedLimit("a", 40)]}, "a zone has two limits"),
+        ({"limits": [("a", 30)]}, "is not a SpeedLimit"),
+        ({"calibration": "cam"}, "calibration='cam' must be a Calibration"),
+    ],
+)
 def test_speed_config_errors(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         SpeedConfig(**{"calibration": CAL, **kwargs})

@@ -29,8 +29,10 @@ def test_becomes_stationary_after_seconds_despite_jitter(script):
     jitter = [(0, 0), (1, -1), (0.5, 1.5), (-1, -3), (1.5, 3.5)]  # within 2 px x, 4 px y of frame 0
     frames = [[(1, moved(*jitter[i % 5]))] for i in range(60)]
     events = script.run([step], frames)
-    assert brief(events) == [("stationary", "start", 50, 1, None),
-                             ("stationary", "end", 59, 1, "end_of_stream")]
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "end", 59, 1, "end_of_stream"),
+    ]
     assert events[0].data["duration_s"] == pytest.approx(2.0)
     assert events[0].data["box"] == moved(0, 0) and events[0].data["class_id"] == 0
     assert events[1].data["duration_s"] == pytest.approx(59 / 25)
@@ -44,19 +46,22 @@ def test_small_moves_and_a_brief_occlusion_neither_end_nor_restart_it(script):
     frames += [[(1, moved(30, 0), RECOVERY)] for _ in range(6)]  # ... then coasting (not judged)
     frames += [[(1, moved(-5, 10))] for _ in range(20)]  # seen again 22 frames (0.88 s) later
     events = script.run([step], frames)
-    assert brief(events) == [("stationary", "start", 50, 1, None),
-                             ("stationary", "end", 120, 1, "end_of_stream")]
-    assert script.results[90].extras["stationary"] == {
-        "stationary": 1, "moving": 0, "ids": [1]}
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "end", 120, 1, "end_of_stream"),
+    ]
+    assert script.results[90].extras["stationary"] == {"stationary": 1, "moving": 0, "ids": [1]}
 
 
 def test_a_real_move_ends_it_and_a_new_still_period_starts_at_the_new_place(script):
     step = step_of()
     frames = [[(1, moved())] for _ in range(60)] + [[(1, moved(10, 0))] for _ in range(60)]
     events = script.run([step], frames, finish=False)
-    assert brief(events) == [("stationary", "start", 50, 1, None),
-                             ("stationary", "end", 60, 1, "moved"),
-                             ("stationary", "start", 110, 1, None)]
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "end", 60, 1, "moved"),
+        ("stationary", "start", 110, 1, None),
+    ]
     assert events[1].data["duration_s"] == pytest.approx(59 / 25)  # frames 0 .. 59 still
     assert events[1].data["box"] == moved()  # the box it stood at
 
@@ -72,8 +77,10 @@ def test_unseen_longer_than_max_gap_ends_it(script):
     frames = [[(1, moved())] for _ in range(60)] + [[]] * 30 + [[(1, moved())] for _ in range(10)]
     events = script.run([step], frames, finish=False)
     # last seen at frame 59; 23 frames = 0.92 s later the gap exceeds 0.9 s
-    assert brief(events) == [("stationary", "start", 50, 1, None),
-                             ("stationary", "end", 82, 1, "unseen")]
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "end", 82, 1, "unseen"),
+    ]
     assert events[1].data["duration_s"] == pytest.approx(59 / 25)
 
 
@@ -81,15 +88,25 @@ def test_track_end_ends_it_and_frees_the_slot(script):
     step = step_of()
     frames = [[(1, moved()), (2, moved(50, 0))] for _ in range(60)] + [[(2, moved(50, 0))]] * 3
     events = script.run([step], frames, ended={61: [1]}, finish=False)
-    assert brief(events) == [("stationary", "start", 50, 1, None), ("stationary", "start", 50, 2, None),
-                             ("stationary", "end", 61, 1, "track_ended")]
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "start", 50, 2, None),
+        ("stationary", "end", 61, 1, "track_ended"),
+    ]
     assert step.state.find(1) is None and step.stationary_ids == {2}
 
 
 def test_counts_moving_and_stationary(script):
     step = step_of()
-    frames = [[(1, moved()), (2, moved(2 * i, 0)), (3, moved(0, 50), RECOVERY),
-               (4, moved(0, 90), LOCKING)] for i in range(55)]
+    frames = [
+        [
+            (1, moved()),
+            (2, moved(2 * i, 0)),
+            (3, moved(0, 50), RECOVERY),
+            (4, moved(0, 90), LOCKING),
+        ]
+        for i in range(55)
+    ]
     script.run([step], frames, finish=False)
     assert script.results[10].extras["stationary"] == {"stationary": 0, "moving": 3, "ids": []}
     assert script.results[54].extras["stationary"] == {"stationary": 1, "moving": 2, "ids": [1]}
@@ -98,19 +115,27 @@ def test_counts_moving_and_stationary(script):
 def test_class_filter_and_min_tolerance(script):
     step = step_of(classes=[3], min_tolerance_px=5.0)
     small = (10.0, 10.0, 14.0, 14.0)  # 4 x 4: 0.4 px tolerance, raised to 5 px
-    frames = [[(1, moved(4 * (i % 2), 0, small), "tracking", 3), (2, moved(), "tracking", 1)]
-              for i in range(60)]
+    frames = [
+        [(1, moved(4 * (i % 2), 0, small), "tracking", 3), (2, moved(), "tracking", 1)]
+        for i in range(60)
+    ]
     assert brief(script.run([step], frames, finish=False)) == [("stationary", "start", 50, 1, None)]
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"seconds": 0}, "seconds=0 must be a finite number > 0"),
-    ({"tolerance": -0.1}, "tolerance=-0.1"),
-    ({"tolerance": 0.3, "release_tolerance": 0.2}, "release_tolerance=0.2 must be >= tolerance=0.3"),
-    ({"max_gap_s": float("nan")}, "max_gap_s=nan"),
-    ({"min_tolerance_px": "2"}, "min_tolerance_px='2'"),
-    ({"classes": []}, "classes is empty"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"seconds": 0}, "seconds=0 must be a finite number > 0"),
+        ({"tolerance": -0.1}, "tolerance=-0.1"),
+        (
+            {"tolerance": 0.3, "release_tolerance": 0.2},
+            "release_tolerance=0.2 must be >= tolerance=0.3",
+        ),
+        ({"max_gap_s": float("nan")}, "max_gap_s=nan"),
+        ({"min_tolerance_px": "2"}, "min_tolerance_px='2'"),
+        ({"classes": []}, "classes is empty"),
+    ],
+)
 def test_config_errors_are_one_line(kwargs, match):
     with pytest.raises(ConfigError, match=match) as info:
         StationaryConfig(**kwargs)

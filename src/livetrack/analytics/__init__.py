@@ -6,7 +6,10 @@ validated dataclasses, and runs after the tracker; each sees the events of the t
 and of the steps before it in ``result.events`` and leaves its per-frame state in
 ``result.extras`` (for the dashboard).  Per-frame work is vectorised over tracks x zones
 and tracks x lines, with per-track state in arrays indexed by a track-slot map; Python
-runs only for the events that fire.  Durations come from frame timestamps.
+runs only for the events that fire.  Durations come from frame timestamps.  Every step
+takes ``backend="auto" | "numba" | "numpy"``: the per-frame update as one compiled call
+(:mod:`.kernels`, the default where numba is installed) or as vectorised numpy, with the
+same events (the tests run both).
 
 ============================  ==========================================  =================
 step (module)                 config                                      ``extras`` key
@@ -41,8 +44,8 @@ duration in seconds of frame timestamps):
 
 :mod:`.heatmap` emits nothing: it keeps the occupancy heatmap and the :class:`Counts` of
 the events above per zone / line, direction, class and time bucket.  :mod:`.geometry`
-holds the shared tests (polygons, anchors, sides, segment intersection).  The names below
-load on first access.
+holds the shared tests (polygons, anchors, sides, segment intersection), :mod:`.kernels`
+the numba backend.  The names below load on first access.
 
 Examples
 --------
@@ -71,6 +74,7 @@ _EXPORTS = {
     "HeatmapConfig": "livetrack.analytics.heatmap",
     "HeatmapAnalytics": "livetrack.analytics.heatmap",
     "Counts": "livetrack.analytics.heatmap",
+    "speed_of": "livetrack.analytics.speed",
 }
 
 __all__ = list(_EXPORTS)

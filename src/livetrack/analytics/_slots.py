@@ -59,8 +59,12 @@ class SlotState:
     ([1], 4, True, None)
     """
 
-    def __init__(self, fields: dict[str, tuple[tuple[int, ...], Any, Any]], capacity: int = 32,
-                 shared: dict[str, tuple[tuple[int, ...], Any, Any]] | None = None) -> None:
+    def __init__(
+        self,
+        fields: dict[str, tuple[tuple[int, ...], Any, Any]],
+        capacity: int = 32,
+        shared: dict[str, tuple[tuple[int, ...], Any, Any]] | None = None,
+    ) -> None:
         self._fields = dict(fields)
         self._shared = dict(shared or {})
         self.capacity = int(capacity)
@@ -169,6 +173,7 @@ def box_list(box: np.ndarray) -> list[float]:
 
 
 _EMPTY_ROWS = np.zeros(0, np.intp)
+_CODES = tuple(np.int8(c) for c in range(8))  # state codes as array scalars (fast comparisons)
 # the answers for the last Tracks object seen: (tracks, {codes: answer}, ids, common state);
 # replaced as a whole, so a thread only ever reads the answers of its own Tracks object
 _FRAME: tuple | None = None
@@ -194,14 +199,18 @@ def rows_in(tracks: Any, codes: tuple[int, ...]) -> tuple[list[int], np.ndarray 
         if cache[3] is not None:  # every track in the same state
             got = (cache[2], None) if cache[3] in codes else ([], _EMPTY_ROWS)
         else:
-            state = tracks.state
-            mask = state == np.int8(codes[0])
-            for c in codes[1:]:
-                mask |= state == np.int8(c)
-            rows = np.flatnonzero(mask)
-            if len(rows) == len(state):
+            masks = cache[1]
+            mask = None
+            for c in codes:  # one comparison per state code and frame, shared by the code sets
+                m = masks.get(c)
+                if m is None:
+                    m = masks[c] = tracks.state == _CODES[c]
+                mask = m if mask is None else mask | m
+            rows = mask.nonzero()[0]
+            if len(rows) == len(mask):
                 got = (cache[2], None)
             else:
-                got = ([cache[2][i] for i in rows.tolist()], rows)
+                ids = cache[2]
+                got = ([ids[i] for i in rows.tolist()], rows)
         cache[1][codes] = got
     return got

@@ -49,7 +49,12 @@ __all__ = [
 
 #: the box points a test can use; ``all_corners`` needs all four corners to pass it
 ANCHORS = (
-    "bottom_center", "center", "top_left", "top_right", "bottom_left", "bottom_right",
+    "bottom_center",
+    "center",
+    "top_left",
+    "top_right",
+    "bottom_left",
+    "bottom_right",
     "all_corners",
 )
 #: how zone and line coordinates are given: pixels, or fractions (0-1) of the frame size
@@ -245,10 +250,10 @@ def check_polygon(points: object, name: str, units: str = "pixels") -> np.ndarra
     --------
     >>> check_polygon([[0, 0], [1, 0], [1, 1], [0, 1]], "door", units="fractions").shape
     (4, 2)
-    >>> check_polygon([[0, 0], [2, 2], [2, 0], [0, 2]], "bow")
+    >>> check_polygon([[0, 0], [2, 2], [2, 0], [0, 2]], "bow")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    livetrack.errors.ConfigError: zone 'bow': polygon edges 0 and 2 cross (the polygon intersects itself); list the points in order around the zone
+    livetrack.errors.ConfigError: zone 'bow': polygon edges 0 and 2 cross (the polygon ...
     """
     if units not in UNITS:
         raise ConfigError(f"zone {name!r}: units {units!r} must be 'pixels' or 'fractions'")
@@ -303,7 +308,9 @@ def _check_fractions(p: np.ndarray, what: str, units: str) -> None:
         )
 
 
-def check_line(a: object, b: object, name: str, units: str = "pixels") -> tuple[np.ndarray, np.ndarray]:
+def check_line(
+    a: object, b: object, name: str, units: str = "pixels"
+) -> tuple[np.ndarray, np.ndarray]:
     """The end points A and B of a counting line as two ``(2,)`` float64 arrays, validated.
 
     Raises
@@ -314,10 +321,10 @@ def check_line(a: object, b: object, name: str, units: str = "pixels") -> tuple[
 
     Examples
     --------
-    >>> check_line([0, 5], [0, 5], "gate")
+    >>> check_line([0, 5], [0, 5], "gate")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    livetrack.errors.ConfigError: line 'gate': A and B are the same point [0.0, 5.0] (a zero-length line); give two different end points
+    livetrack.errors.ConfigError: line 'gate': A and B are the same point [0.0, 5.0] (a ...
     """
     if units not in UNITS:
         raise ConfigError(f"line {name!r}: units {units!r} must be 'pixels' or 'fractions'")
@@ -445,7 +452,7 @@ class PolygonSet:
         if self._cross is None and self.n:
             half = self._half
             # point u = x @ m[:, 2u:2u+2]; its distances = point @ A + b
-            w = np.concatenate([m[:, 2 * k:2 * k + 2] @ half.a for k in range(u)], axis=1)
+            w = np.concatenate([m[:, 2 * k : 2 * k + 2] @ half.a for k in range(u)], axis=1)
             thr = np.tile(-half.b, u)
             words = half.words
 

@@ -67,8 +67,9 @@ class Counts:
     >>> c.add("line_cross", "gate", "out", 2, 130.0)
     >>> c.total("line_cross", name="gate"), c.total(direction="in"), c.total(start_s=120)
     (2, 1, 1)
-    >>> c.rows()[0]
-    {'kind': 'line_cross', 'name': 'gate', 'direction': 'in', 'class_id': 2, 'start_s': 60.0, 'count': 1}
+    >>> row = c.rows()[0]
+    >>> row["kind"], row["name"], row["direction"], row["class_id"], row["start_s"], row["count"]
+    ('line_cross', 'gate', 'in', 2, 60.0, 1)
     """
 
     def __init__(self, bucket_s: float) -> None:
@@ -79,15 +80,23 @@ class Counts:
         """The bucket of ``timestamp`` seconds."""
         return math.floor(timestamp / self.bucket_s)
 
-    def add(self, kind: str, name: str, direction: str, class_id: int, timestamp: float,
-            n: int = 1) -> None:
+    def add(
+        self, kind: str, name: str, direction: str, class_id: int, timestamp: float, n: int = 1
+    ) -> None:
         """Count ``n`` more of this kind, name, direction and class at ``timestamp``."""
         key = CountKey(kind, name, direction, int(class_id), self.bucket(timestamp))
         self.table[key] = self.table.get(key, 0) + n
 
-    def total(self, kind: str | None = None, *, name: str | None = None,
-              direction: str | None = None, class_id: int | None = None,
-              start_s: float | None = None, end_s: float | None = None) -> int:
+    def total(
+        self,
+        kind: str | None = None,
+        *,
+        name: str | None = None,
+        direction: str | None = None,
+        class_id: int | None = None,
+        start_s: float | None = None,
+        end_s: float | None = None,
+    ) -> int:
         """The sum of the counts matching every filter given.
 
         ``start_s`` and ``end_s`` select the buckets that start at or after ``start_s`` and
@@ -96,19 +105,28 @@ class Counts:
         total = 0
         for key, n in self.table.items():
             start = key.bucket * self.bucket_s
-            if ((kind is None or key.kind == kind) and (name is None or key.name == name)
-                    and (direction is None or key.direction == direction)
-                    and (class_id is None or key.class_id == class_id)
-                    and (start_s is None or start >= start_s)
-                    and (end_s is None or start < end_s)):
+            if (
+                (kind is None or key.kind == kind)
+                and (name is None or key.name == name)
+                and (direction is None or key.direction == direction)
+                and (class_id is None or key.class_id == class_id)
+                and (start_s is None or start >= start_s)
+                and (end_s is None or start < end_s)
+            ):
                 total += n
         return total
 
     def rows(self) -> list[dict[str, Any]]:
         """Every count as a JSON-ready dict, sorted by kind, name, direction, class, bucket."""
         return [
-            {"kind": k.kind, "name": k.name, "direction": k.direction, "class_id": k.class_id,
-             "start_s": k.bucket * self.bucket_s, "count": n}
+            {
+                "kind": k.kind,
+                "name": k.name,
+                "direction": k.direction,
+                "class_id": k.class_id,
+                "start_s": k.bucket * self.bucket_s,
+                "count": n,
+            }
             for k, n in sorted(self.table.items())
         ]
 
@@ -150,14 +168,17 @@ class HeatmapConfig:
     def __post_init__(self) -> None:
         g = self.grid
         if (
-            not isinstance(g, Sequence) or len(g) != 2
+            not isinstance(g, Sequence)
+            or len(g) != 2
             or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in g)
         ):
             raise ConfigError(f"HeatmapConfig grid={g!r} must be two integers >= 1 (columns, rows)")
         object.__setattr__(self, "grid", (int(g[0]), int(g[1])))
         b = self.bucket_s
         if isinstance(b, bool) or not isinstance(b, int | float) or not 0 < b < math.inf:
-            raise ConfigError(f"HeatmapConfig bucket_s={b!r} must be a finite number of seconds > 0")
+            raise ConfigError(
+                f"HeatmapConfig bucket_s={b!r} must be a finite number of seconds > 0"
+            )
         if self.anchor not in ANCHORS or self.anchor == "all_corners":
             raise ConfigError(
                 f"HeatmapConfig anchor={self.anchor!r} must be one point of: "
@@ -167,7 +188,9 @@ class HeatmapConfig:
             try:
                 classes = tuple(int(c) for c in self.classes)
             except (TypeError, ValueError):
-                raise ConfigError(f"HeatmapConfig classes={self.classes!r} must be a list of class ids") from None
+                raise ConfigError(
+                    f"HeatmapConfig classes={self.classes!r} must be a list of class ids"
+                ) from None
             if not classes:
                 raise ConfigError("HeatmapConfig classes is empty; give class ids or None for all")
             object.__setattr__(self, "classes", classes)
@@ -215,11 +238,14 @@ class HeatmapAnalytics:
         self.counts = Counts(config.bucket_s)
         self._classes = None if config.classes is None else np.array(config.classes, np.int64)
         never = np.iinfo(np.int64).min
-        self.state = SlotState({
-            "bucket": ((), np.int64, never),  # the bucket in which the track was counted
-        }, shared={
-            "visited": ((cols * rows,), np.int64, never),  # per cell: the bucket it counted in
-        })
+        self.state = SlotState(
+            {
+                "bucket": ((), np.int64, never),  # the bucket in which the track was counted
+            },
+            shared={
+                "visited": ((cols * rows,), np.int64, never),  # per cell: the bucket it counted in
+            },
+        )
         i = ANCHORS.index(config.anchor)
         self._point = AnchorSet([ANCHORS[i]]).matrix  # (4, 2): box -> anchor point
 
@@ -245,14 +271,20 @@ class HeatmapAnalytics:
                 ended.append(e.track_id)
             elif e.phase in _COUNTED_PHASES and "class_id" in e.data:
                 d = e.data
-                counts.add(e.kind, str(d.get("zone", d.get("line", ""))), str(d.get("direction", "")),
-                           d["class_id"], e.timestamp)
+                counts.add(
+                    e.kind,
+                    str(d.get("zone", d.get("line", ""))),
+                    str(d.get("direction", "")),
+                    d["class_id"],
+                    e.timestamp,
+                )
         tracks = result.tracks
         if len(tracks):
             ids, rows = rows_in(tracks, (_TRACKING,))
             if self._classes is not None and ids:
-                keep = np.isin(tracks.class_id if rows is None else tracks.class_id[rows],
-                               self._classes)
+                keep = np.isin(
+                    tracks.class_id if rows is None else tracks.class_id[rows], self._classes
+                )
                 rows = np.flatnonzero(keep) if rows is None else rows[keep]
                 ids = tracks.id[rows].tolist()
             if ids:
@@ -261,8 +293,9 @@ class HeatmapAnalytics:
             self.state.release(tid)
         return []
 
-    def _step(self, tracks: Any, ids: list[int], rows: np.ndarray | None, frame: Any,
-              t: float) -> None:
+    def _step(
+        self, tracks: Any, ids: list[int], rows: np.ndarray | None, frame: Any, t: float
+    ) -> None:
         counts = self.counts
         xyxy = tracks.xyxy if rows is None else tracks.xyxy[rows]
         r = self.state.rows_for(ids)
@@ -273,8 +306,19 @@ class HeatmapAnalytics:
         if self._kernels is not None:
             new = np.empty(len(ids), bool)
             if not self._kernels.heat_update(
-                    xyxy, self._point, ncols / w, nrows / h, ncols, nrows, bucket, r.slots,
-                    st.visited, self.heat.reshape(-1), r.bucket, new):
+                xyxy,
+                self._point,
+                ncols / w,
+                nrows / h,
+                ncols,
+                nrows,
+                bucket,
+                r.slots,
+                st.visited,
+                self.heat.reshape(-1),
+                r.bucket,
+                new,
+            ):
                 return
         else:
             x = np.asarray(xyxy, np.float64)

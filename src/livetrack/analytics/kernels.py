@@ -50,11 +50,24 @@ def edge_table(polygons: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         e = b - a
         down = np.where(e[:, 1] < 0, -1.0, 1.0)
         length = np.hypot(e[:, 0], e[:, 1])
-        rows.append(np.stack([
-            a[:, 0], a[:, 1], e[:, 0], e[:, 1], e[:, 0] * down, e[:, 1] * down,
-            np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1]),
-            EDGE_TOL * length, -EDGE_TOL * length, length * length + EDGE_TOL * length,
-        ], axis=1))
+        rows.append(
+            np.stack(
+                [
+                    a[:, 0],
+                    a[:, 1],
+                    e[:, 0],
+                    e[:, 1],
+                    e[:, 0] * down,
+                    e[:, 1] * down,
+                    np.minimum(a[:, 1], b[:, 1]),
+                    np.maximum(a[:, 1], b[:, 1]),
+                    EDGE_TOL * length,
+                    -EDGE_TOL * length,
+                    length * length + EDGE_TOL * length,
+                ],
+                axis=1,
+            )
+        )
         starts.append(starts[-1] + len(p))
     edges = np.concatenate(rows) if rows else np.zeros((0, 11))
     return np.ascontiguousarray(edges), np.array(starts, np.int64)
@@ -77,9 +90,27 @@ def in_polygon(px, py, edges, first, last):  # pragma: no cover - run compiled
     return inside
 
 
-def zone_update(x, amat, req, edges, starts, use_filter, class_ok, area_lo, area_hi, score_lo,
-                score, inside, pending, change_t, thr_in, thr_out, loiter_at, t,
-                toggled):  # pragma: no cover - run compiled
+def zone_update(
+    x,
+    amat,
+    req,
+    edges,
+    starts,
+    use_filter,
+    class_ok,
+    area_lo,
+    area_hi,
+    score_lo,
+    score,
+    inside,
+    pending,
+    change_t,
+    thr_in,
+    thr_out,
+    loiter_at,
+    t,
+    toggled,
+):  # pragma: no cover - run compiled
     """Zones: pending runs against the state, their start times, and the toggles.
 
     Returns the number of (track, zone) cells that toggle or start loitering this frame.
@@ -102,14 +133,16 @@ def zone_update(x, amat, req, edges, starts, use_filter, class_ok, area_lo, area
         for z in range(nz):
             hit = True
             for u in range(nu):
-                if req[u, z] and not in_polygon(pts[u, 0], pts[u, 1], edges, starts[z],
-                                                starts[z + 1]):
+                if req[u, z] and not in_polygon(
+                    pts[u, 0], pts[u, 1], edges, starts[z], starts[z + 1]
+                ):
                     hit = False
                     break
             was = inside[i, z]
             if use_filter and hit and not was:  # the filters gate entry only
-                hit = (class_ok[i, z] and area_lo[z] <= area <= area_hi[z]
-                       and score[i] >= score_lo[z])
+                hit = (
+                    class_ok[i, z] and area_lo[z] <= area <= area_hi[z] and score[i] >= score_lo[z]
+                )
             p = pending[i, z] + 1 if hit != was else 0
             pending[i, z] = p
             if p == 1:
@@ -134,9 +167,26 @@ def cuts_segment(p1x, p1y, p2x, p2y, ax, ay, bx, by):  # pragma: no cover - run 
     return 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0
 
 
-def line_update(x, side_map, side_c, req, ref_map, ref_of, min_frames, ends, conf, run,
-                run_side, was_on, last_old, run_start, prev, pending, side_out,
-                crossed):  # pragma: no cover - run compiled
+def line_update(
+    x,
+    side_map,
+    side_c,
+    req,
+    ref_map,
+    ref_of,
+    min_frames,
+    ends,
+    conf,
+    run,
+    run_side,
+    was_on,
+    last_old,
+    run_start,
+    prev,
+    pending,
+    side_out,
+    crossed,
+):  # pragma: no cover - run compiled
     """Lines: sides, runs off the settled side, frozen positions and crossings.
 
     ``crossed[i, l]``: track i completed a run on a new side of line l after settling, and
@@ -194,9 +244,20 @@ def line_update(x, side_map, side_c, req, ref_map, ref_of, min_frames, ends, con
                 last_old[i, ln, 0] = prev[i, ref_of[ln], 0]
                 last_old[i, ln, 1] = prev[i, ref_of[ln], 1]
             settle = off and run[i, ln] >= min_frames[ln]
-            cr = settle and cf != 0.0 and cuts_segment(
-                last_old[i, ln, 0], last_old[i, ln, 1], run_start[i, ln, 0], run_start[i, ln, 1],
-                ends[ln, 0, 0], ends[ln, 0, 1], ends[ln, 1, 0], ends[ln, 1, 1])
+            cr = (
+                settle
+                and cf != 0.0
+                and cuts_segment(
+                    last_old[i, ln, 0],
+                    last_old[i, ln, 1],
+                    run_start[i, ln, 0],
+                    run_start[i, ln, 1],
+                    ends[ln, 0, 0],
+                    ends[ln, 0, 1],
+                    ends[ln, 1, 0],
+                    ends[ln, 1, 1],
+                )
+            )
             crossed[i, ln] = cr
             if cr:
                 count += 1
@@ -214,9 +275,27 @@ def line_update(x, side_map, side_c, req, ref_map, ref_of, min_frames, ends, con
     return count
 
 
-def still_update(x, ref, tol, rtol, since, start_at, last_seen, still, t, max_gap, tolerance,
-                 min_px, ratio, seconds, ended, gap, end_since, end_last,
-                 started):  # pragma: no cover - run compiled
+def still_update(
+    x,
+    ref,
+    tol,
+    rtol,
+    since,
+    start_at,
+    last_seen,
+    still,
+    t,
+    max_gap,
+    tolerance,
+    min_px,
+    ratio,
+    seconds,
+    ended,
+    gap,
+    end_since,
+    end_last,
+    started,
+):  # pragma: no cover - run compiled
     """Stationary: still periods, hysteresis, gaps; ends and starts.
 
     Returns ``ended count * 65536 + started count`` (rows that need events).
@@ -271,9 +350,31 @@ def ring_advance(ring, sums, drop, head):  # pragma: no cover - run compiled
                 ring[s, head, a, b] = 0.0
 
 
-def speed_update(x, to_plane, plane_off, quad, slots, ring, sums, head, t_rel, first_t, oldest,
-                 t, min_span, max_kmh, heading_min, ssum, scount, smax, ok, kmh,
-                 heading, has_heading, mean):  # pragma: no cover - run compiled
+def speed_update(
+    x,
+    to_plane,
+    plane_off,
+    quad,
+    slots,
+    ring,
+    sums,
+    head,
+    t_rel,
+    first_t,
+    oldest,
+    t,
+    min_span,
+    max_kmh,
+    heading_min,
+    ssum,
+    scount,
+    smax,
+    ok,
+    kmh,
+    heading,
+    has_heading,
+    mean,
+):  # pragma: no cover - run compiled
     """Speed: ground points in the plane, window sums, least-squares velocity, statistics.
 
     Returns the number of tracks with a speed this frame.
@@ -333,8 +434,9 @@ def speed_update(x, to_plane, plane_off, quad, slots, ring, sums, head, t_rel, f
     return count
 
 
-def heat_update(x, point, sx, sy, ncols, nrows, bucket, slots, visited, heat, track_bucket,
-                new_bucket):  # pragma: no cover - run compiled
+def heat_update(
+    x, point, sx, sy, ncols, nrows, bucket, slots, visited, heat, track_bucket, new_bucket
+):  # pragma: no cover - run compiled
     """Heatmap: one visit per track, grid cell and time bucket; the tracks new in the bucket.
 
     ``visited[slot, cell]`` is the last bucket in which the track counted in the cell;
@@ -364,9 +466,25 @@ def heat_update(x, point, sx, sy, ncols, nrows, bucket, slots, visited, heat, tr
     return count
 
 
-def zone_apply(toggled, inside, pending, change_t, enter_t, loiter_at, thr, loitering, ever, t,
-               enter, leave, loit, was_inside, was_loit, was_ever,
-               enter_before):  # pragma: no cover - run compiled
+def zone_apply(
+    toggled,
+    inside,
+    pending,
+    change_t,
+    enter_t,
+    loiter_at,
+    thr,
+    loitering,
+    ever,
+    t,
+    enter,
+    leave,
+    loit,
+    was_inside,
+    was_loit,
+    was_ever,
+    enter_before,
+):  # pragma: no cover - run compiled
     """Zones, on a frame with toggles or loitering: apply them; the masks for the events."""
     n, nz = inside.shape
     for i in range(n):
@@ -420,8 +538,9 @@ def zones_inside(x, amat, req, edges, starts, out):  # pragma: no cover - run co
             out[i, z] = hit
 
 
-def speeding_update(inside, ok, kmh, heading, has_heading, limit, release, active, top, last,
-                    start, stop):  # pragma: no cover - run compiled
+def speeding_update(
+    inside, ok, kmh, heading, has_heading, limit, release, active, top, last, start, stop
+):  # pragma: no cover - run compiled
     """Speeding: starts over the limit in the zone; ends (1 left the zone, 2 no speed, 3 slowed).
 
     Returns the number of (track, limit) cells that start or end.
@@ -452,9 +571,39 @@ def speeding_update(inside, ok, kmh, heading, has_heading, limit, release, activ
     return count
 
 
-def speed_frame(x, to_plane, plane_off, quad, slots, ring, sums, drop, head, fp, first_t, ssum,
-                scount, smax, ok, kmh, heading, has_heading, mean, amat, req, edges, starts, own,
-                inside, limit, active, top, last, start, stop):  # pragma: no cover - run compiled
+def speed_frame(
+    x,
+    to_plane,
+    plane_off,
+    quad,
+    slots,
+    ring,
+    sums,
+    drop,
+    head,
+    fp,
+    first_t,
+    ssum,
+    scount,
+    smax,
+    ok,
+    kmh,
+    heading,
+    has_heading,
+    mean,
+    amat,
+    req,
+    edges,
+    starts,
+    own,
+    inside,
+    limit,
+    active,
+    top,
+    last,
+    start,
+    stop,
+):  # pragma: no cover - run compiled
     """One frame of the speed step: the window, the speeds and the speeding state.
 
     ``fp`` holds ``t, t - origin, oldest frame time, min_span, max_kmh, heading_min,
@@ -463,9 +612,31 @@ def speed_frame(x, to_plane, plane_off, quad, slots, ring, sums, drop, head, fp,
     number of (track, limit) cells that start or end speeding.
     """
     ring_advance(ring, sums, drop, head)
-    speed_update(x, to_plane, plane_off, quad, slots, ring, sums, head, fp[1], first_t, fp[2],
-                 fp[0], fp[3], fp[4], fp[5], ssum, scount, smax, ok, kmh, heading, has_heading,
-                 mean)
+    speed_update(
+        x,
+        to_plane,
+        plane_off,
+        quad,
+        slots,
+        ring,
+        sums,
+        head,
+        fp[1],
+        first_t,
+        fp[2],
+        fp[0],
+        fp[3],
+        fp[4],
+        fp[5],
+        ssum,
+        scount,
+        smax,
+        ok,
+        kmh,
+        heading,
+        has_heading,
+        mean,
+    )
     if limit.shape[0] == 0:
         return 0
     if own.shape[0]:
@@ -474,8 +645,9 @@ def speed_frame(x, to_plane, plane_off, quad, slots, ring, sums, drop, head, fp,
         for i in range(x.shape[0]):
             for j in range(own.shape[0]):
                 inside[i, own[j]] = mine[i, j]
-    return speeding_update(inside, ok, kmh, heading, has_heading, limit, fp[6], active, top,
-                           last, start, stop)
+    return speeding_update(
+        inside, ok, kmh, heading, has_heading, limit, fp[6], active, top, last, start, stop
+    )
 
 
 class Kernels(NamedTuple):
@@ -497,7 +669,8 @@ _KERNELS: Kernels | tuple | None = None
 
 
 def numba_kernels() -> Kernels | None:
-    """The jitted kernels, compiled (or loaded from numba's cache) on first call; None without numba."""
+    """The jitted kernels, compiled (or loaded from numba's cache) on first call; None without
+    numba."""
     global _KERNELS
     if _KERNELS is None:
         try:
@@ -508,9 +681,20 @@ def numba_kernels() -> Kernels | None:
             jit = numba.njit(cache=True, nogil=True)
             for helper in (in_polygon, cuts_segment):  # the kernels call the compiled helpers
                 globals()[helper.__name__] = jit(helper)
-            base = [jit(f) for f in (
-                zone_update, line_update, still_update, speed_update, heat_update, zones_inside,
-                speeding_update, zone_apply, ring_advance)]
+            base = [
+                jit(f)
+                for f in (
+                    zone_update,
+                    line_update,
+                    still_update,
+                    speed_update,
+                    heat_update,
+                    zones_inside,
+                    speeding_update,
+                    zone_apply,
+                    ring_advance,
+                )
+            ]
             for f in base:  # speed_frame calls four of them
                 globals()[f.py_func.__name__] = f
             _KERNELS = Kernels(*base, jit(speed_frame))

@@ -2,9 +2,10 @@
 
 One job: the :class:`LineAnalytics` pipeline step, configured by one validated
 :class:`Line` per counting line.  Each frame the side of every confirmed track's anchor
-relative to every line is one vectorised cross product over tracks x lines; the
-crossing state machine runs on arrays indexed by a track-slot map, and Python runs
-only for the crossings that are confirmed.  This is the virtual "tripwire" or counting
+relative to every line is one vectorised cross product over tracks x lines (or one
+compiled call, :func:`livetrack.analytics.kernels.line_update`); the crossing state
+machine runs on arrays indexed by a track-slot map, and Python runs only for the
+crossings that are confirmed.  This is the virtual "tripwire" or counting
 line of traffic and people counting (e.g. Barandiaran et al., "Real-time people
 counting using multiple lines", WIAMIS 2008), with a persistence rule on both sides
 against jitter; no single paper is implemented.
@@ -117,29 +118,39 @@ class Line:
         object.__setattr__(self, "a", (float(a[0]), float(a[1])))
         object.__setattr__(self, "b", (float(b[0]), float(b[1])))
         if self.anchor not in ANCHORS:
-            raise ConfigError(f"line {name!r}: anchor {self.anchor!r} is not one of: {', '.join(ANCHORS)}")
+            raise ConfigError(
+                f"line {name!r}: anchor {self.anchor!r} is not one of: {', '.join(ANCHORS)}"
+            )
         m = self.min_frames
         if isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 1:
             raise ConfigError(f"line {name!r}: min_frames={m!r} must be an integer >= 1")
         d = self.directions
         if (
-            not isinstance(d, Sequence) or isinstance(d, str) or len(d) != 2
-            or not all(isinstance(x, str) and x.strip() for x in d) or d[0] == d[1]
+            not isinstance(d, Sequence)
+            or isinstance(d, str)
+            or len(d) != 2
+            or not all(isinstance(x, str) and x.strip() for x in d)
+            or d[0] == d[1]
         ):
             raise ConfigError(
-                f"line {name!r}: directions={d!r} must be two different names, "
-                "e.g. ('in', 'out')"
+                f"line {name!r}: directions={d!r} must be two different names, e.g. ('in', 'out')"
             )
         object.__setattr__(self, "directions", (d[0], d[1]))
         if not isinstance(self.once_per_track, bool):
-            raise ConfigError(f"line {name!r}: once_per_track={self.once_per_track!r} must be true or false")
+            raise ConfigError(
+                f"line {name!r}: once_per_track={self.once_per_track!r} must be true or false"
+            )
         if self.classes is not None:
             try:
                 classes = tuple(int(c) for c in self.classes)
             except (TypeError, ValueError):
-                raise ConfigError(f"line {name!r}: classes={self.classes!r} must be a list of class ids") from None
+                raise ConfigError(
+                    f"line {name!r}: classes={self.classes!r} must be a list of class ids"
+                ) from None
             if not classes:
-                raise ConfigError(f"line {name!r}: classes is empty; give class ids or None for all")
+                raise ConfigError(
+                    f"line {name!r}: classes is empty; give class ids or None for all"
+                )
             object.__setattr__(self, "classes", classes)
 
     def pixels(self, frame_size: tuple[int, int]) -> np.ndarray:
@@ -192,9 +203,14 @@ class LineAnalytics:
         names: set[str] = set()
         for ln in lines:
             if not isinstance(ln, Line):
-                raise ConfigError(f"LineAnalytics: {ln!r} is not a Line; build it with Line(name, a, b)")
+                raise ConfigError(
+                    f"LineAnalytics: {ln!r} is not a Line; build it with Line(name, a, b)"
+                )
             if ln.name in names:
-                raise ConfigError(f"LineAnalytics: line name {ln.name!r} is used twice; give each line its own name")
+                raise ConfigError(
+                    f"LineAnalytics: line name {ln.name!r} is used twice; "
+                    "give each line its own name"
+                )
             names.add(ln.name)
         self.lines = lines
         self.names = tuple(ln.name for ln in lines)
@@ -212,17 +228,19 @@ class LineAnalytics:
         self._ends = np.zeros((nl, 2, 2))
         if not self._relative:
             self._set_ends((1, 1))
-        self.state = SlotState({
-            "conf": ((nl,), np.float64, 0.0),  # settled side: -1 left, +1 right, 0 not yet
-            "run": ((nl,), np.float64, 0.0),  # frames in a row on run_side, off the settled one
-            "run_side": ((nl,), np.float64, 0.0),
-            "was_on": ((nl,), bool, False),  # on the settled side in the last frame seen
-            "counted": ((nl,), bool, False),
-            "last_old": ((nl, 2), np.float64, 0.0),  # last position on the settled side
-            "run_start": ((nl, 2), np.float64, 0.0),  # first position of the current run
-            "prev": ((len(refs), 2), np.float64, 0.0),  # reference points in the last frame
-            "pending": ((), bool, True),  # some line is not on its settled side
-        })
+        self.state = SlotState(
+            {
+                "conf": ((nl,), np.float64, 0.0),  # settled side: -1 left, +1 right, 0 not yet
+                "run": ((nl,), np.float64, 0.0),  # frames in a row on run_side, off the settled one
+                "run_side": ((nl,), np.float64, 0.0),
+                "was_on": ((nl,), bool, False),  # on the settled side in the last frame seen
+                "counted": ((nl,), bool, False),
+                "last_old": ((nl, 2), np.float64, 0.0),  # last position on the settled side
+                "run_start": ((nl, 2), np.float64, 0.0),  # first position of the current run
+                "prev": ((len(refs), 2), np.float64, 0.0),  # reference points in the last frame
+                "pending": ((), bool, True),  # some line is not on its settled side
+            }
+        )
         self.counts: dict[str, dict[str, dict[int, int]]] = {
             ln.name: {d: {} for d in ln.directions} for ln in lines
         }
@@ -240,8 +258,12 @@ class LineAnalytics:
         m = self._anchors.matrix
         u = len(self._anchors.used)
         self._side_map = np.concatenate(
-            [np.outer(m[:, 2 * k], -d[:, 1]) + np.outer(m[:, 2 * k + 1], d[:, 0]) for k in range(u)],
-            axis=1)  # (4, U * L)
+            [
+                np.outer(m[:, 2 * k], -d[:, 1]) + np.outer(m[:, 2 * k + 1], d[:, 0])
+                for k in range(u)
+            ],
+            axis=1,
+        )  # (4, U * L)
         self._side_c = np.tile(c, u)
 
     def total(self, line: str, direction: str | None = None) -> int:
@@ -273,26 +295,51 @@ class LineAnalytics:
             if rows is None:
                 self._step(ids, tracks.xyxy, tracks.class_id, tracks.score, frame, events)
             elif ids:
-                self._step(ids, tracks.xyxy[rows], tracks.class_id[rows], tracks.score[rows],
-                           frame, events)
+                self._step(
+                    ids, tracks.xyxy[rows], tracks.class_id[rows], tracks.score[rows], frame, events
+                )
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self.state.release(e.track_id)
         result.extras["lines"] = self._current()
         return events
 
-    def _step(self, ids: list[int], xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
-              frame: Frame, events: list[Event]) -> None:
+    def _step(
+        self,
+        ids: list[int],
+        xyxy: np.ndarray,
+        class_id: np.ndarray,
+        score: np.ndarray,
+        frame: Frame,
+        events: list[Event],
+    ) -> None:
         r = self.state.rows_for(ids)
         if self._kernels is not None:
             side = np.empty(r.conf.shape)
             crossed = np.empty(r.conf.shape, bool)
             if self._kernels.line_update(
-                    xyxy, self._side_map, self._side_c, self._anchors.required, self._ref_map,
-                    self._ref_of, self._min_frames, self._ends, r.conf, r.run, r.run_side,
-                    r.was_on, r.last_old, r.run_start, r.prev, r.pending, side, crossed):
-                self._count(r, crossed, side, ids, class_id, score, xyxy, frame, events,
-                            checked=True)
+                xyxy,
+                self._side_map,
+                self._side_c,
+                self._anchors.required,
+                self._ref_map,
+                self._ref_of,
+                self._min_frames,
+                self._ends,
+                r.conf,
+                r.run,
+                r.run_side,
+                r.was_on,
+                r.last_old,
+                r.run_start,
+                r.prev,
+                r.pending,
+                side,
+                crossed,
+            ):
+                self._count(
+                    r, crossed, side, ids, class_id, score, xyxy, frame, events, checked=True
+                )
             return
         x = np.asarray(xyxy, np.float64)
         n = len(x)
@@ -336,17 +383,31 @@ class LineAnalytics:
         if np.count_nonzero(crossed):
             self._count(r, crossed, side, ids, class_id, score, xyxy, frame, events)
 
-    def _count(self, r: Any, crossed: np.ndarray, side: np.ndarray, ids: list[int],
-               class_id: np.ndarray, score: np.ndarray, xyxy: np.ndarray, frame: Frame,
-               events: list[Event], checked: bool = False) -> None:
+    def _count(
+        self,
+        r: Any,
+        crossed: np.ndarray,
+        side: np.ndarray,
+        ids: list[int],
+        class_id: np.ndarray,
+        score: np.ndarray,
+        xyxy: np.ndarray,
+        frame: Frame,
+        events: list[Event],
+        checked: bool = False,
+    ) -> None:
         """Check the candidate crossings against the segments (unless ``checked``); count and
         emit the real ones."""
         r_idx, l_idx = np.nonzero(crossed)
         if checked:
             hit = np.ones(len(r_idx), bool)
         else:
-            hit, _, _ = segment_intersection(r.last_old[r_idx, l_idx], r.run_start[r_idx, l_idx],
-                                             self._ends[l_idx, 0], self._ends[l_idx, 1])
+            hit, _, _ = segment_intersection(
+                r.last_old[r_idx, l_idx],
+                r.run_start[r_idx, l_idx],
+                self._ends[l_idx, 0],
+                self._ends[l_idx, 1],
+            )
         for row, k, ok in zip(r_idx.tolist(), l_idx.tolist(), hit.tolist(), strict=True):
             line = self.lines[k]
             cls = int(class_id[row])
@@ -361,11 +422,22 @@ class LineAnalytics:
             per[cls] = per.get(cls, 0) + 1
             self._dirty = True
             self._changed.add(line.name)
-            events.append(Event(
-                "line_cross", frame.index, float(frame.timestamp), ids[row],
-                {"line": line.name, "direction": direction, "class_id": cls,
-                 "score": round(float(score[row]), 4), "box": box_list(xyxy[row])},
-                phase="instant"))
+            events.append(
+                Event(
+                    "line_cross",
+                    frame.index,
+                    float(frame.timestamp),
+                    ids[row],
+                    {
+                        "line": line.name,
+                        "direction": direction,
+                        "class_id": cls,
+                        "score": round(float(score[row]), 4),
+                        "box": box_list(xyxy[row]),
+                    },
+                    phase="instant",
+                )
+            )
 
     def finish(self, frame: Frame | None) -> list[Event]:
         """End of stream: crossings are instants, so nothing is owed; the state is cleared."""
@@ -378,9 +450,11 @@ class LineAnalytics:
         lines that did not change keep their entry)."""
         if self._dirty:
             snap = dict(self._snapshot)
-            for name in (self._changed if self._snapshot else self.names):
-                snap[name] = {d: {"total": sum(per.values()), "by_class": dict(sorted(per.items()))}
-                              for d, per in self.counts[name].items()}
+            for name in self._changed if self._snapshot else self.names:
+                snap[name] = {
+                    d: {"total": sum(per.values()), "by_class": dict(sorted(per.items()))}
+                    for d, per in self.counts[name].items()
+                }
             self._snapshot = {name: snap[name] for name in self.names}
             self._dirty = False
             self._changed = set()

@@ -60,7 +60,12 @@ _MS_TO_KMH = 3.6
 _REBASE_S = 600.0  # the common time origin of the terms moves to now after this long
 _END_REASONS = {1: "left_zone", 2: "no_speed", 3: "slowed"}  # speeding end codes
 _NO_SPEEDS: dict[str, list] = {
-    "ids": [], "speed_kmh": [], "mean_kmh": [], "max_kmh": [], "heading_deg": []}
+    "ids": [],
+    "speed_kmh": [],
+    "mean_kmh": [],
+    "max_kmh": [],
+    "heading_deg": [],
+}
 
 
 def _quad(points: object, what: str, name: str) -> np.ndarray:
@@ -71,11 +76,12 @@ def _quad(points: object, what: str, name: str) -> np.ndarray:
         p = np.zeros(0)
     if p.shape != (4, 2):
         raise ConfigError(
-            f"calibration {name!r}: {what} points must be four [x, y] pairs, got "
-            f"{np.shape(points)}"
+            f"calibration {name!r}: {what} points must be four [x, y] pairs, got {np.shape(points)}"
         )
     if not np.isfinite(p).all():
-        raise ConfigError(f"calibration {name!r}: {what} points have a non-finite value; give numbers")
+        raise ConfigError(
+            f"calibration {name!r}: {what} points have a non-finite value; give numbers"
+        )
     for i, j in combinations(range(4), 2):
         if (p[i] == p[j]).all():
             raise ConfigError(
@@ -165,9 +171,10 @@ class Calibration:
     >>> cal.to_world(np.array([[50.0, 25.0]])).round(6).tolist()
     [[10.0, 5.0]]
     >>> Calibration([[0, 0], [1, 1], [2, 2], [0, 5]], [[0, 0], [1, 0], [1, 1], [0, 1]])
+    ... # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    livetrack.errors.ConfigError: calibration 'camera': image points 0, 1 and 2 are collinear; pick four points of which no three lie on a line
+    livetrack.errors.ConfigError: calibration 'camera': image points 0, 1 and 2 are collinear; ...
     """
 
     image_points: Sequence[Sequence[float]]
@@ -230,7 +237,9 @@ class SpeedLimit:
             raise ConfigError(f"SpeedLimit zone={self.zone!r} must be a Zone or a zone name")
         v = self.limit_kmh
         if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
-            raise ConfigError(f"SpeedLimit {self.zone_name!r}: limit_kmh={v!r} must be a number > 0")
+            raise ConfigError(
+                f"SpeedLimit {self.zone_name!r}: limit_kmh={v!r} must be a number > 0"
+            )
 
     @property
     def zone_name(self) -> str:
@@ -302,10 +311,14 @@ class SpeedConfig:
         limits = tuple(self.limits)
         for lim in limits:
             if not isinstance(lim, SpeedLimit):
-                raise ConfigError(f"SpeedConfig limits item {lim!r} is not a SpeedLimit(zone, limit_kmh)")
+                raise ConfigError(
+                    f"SpeedConfig limits item {lim!r} is not a SpeedLimit(zone, limit_kmh)"
+                )
         names = [lim.zone_name for lim in limits]
         if len(set(names)) != len(names):
-            raise ConfigError(f"SpeedConfig limits: a zone has two limits ({names}); keep one per zone")
+            raise ConfigError(
+                f"SpeedConfig limits: a zone has two limits ({names}); keep one per zone"
+            )
         object.__setattr__(self, "limits", limits)
 
 
@@ -353,8 +366,8 @@ class SpeedAnalytics:
         own_zones = [self.limits[k].zone for k in self._own]
         self._anchors = AnchorSet([z.anchor for z in own_zones]) if own_zones else None
         self._own_cols = np.array(self._own, np.int64)
-        self._anchors_matrix = (self._anchors.matrix if own_zones else np.zeros((4, 2)))
-        self._required = (self._anchors.required if own_zones else np.zeros((1, 0), bool))
+        self._anchors_matrix = self._anchors.matrix if own_zones else np.zeros((4, 2))
+        self._required = self._anchors.required if own_zones else np.zeros((1, 0), bool)
         self._edges, self._starts = np.zeros((0, 11)), np.zeros(1, np.int64)
         self._bufs: dict[int, Any] = {}
         self._relative = any(z.units == "fractions" for z in own_zones)
@@ -362,24 +375,27 @@ class SpeedAnalytics:
         if own_zones and not self._relative:
             self._bind((1, 1))
         k = config.max_samples
-        self.state = SlotState({
-            "first_t": ((), np.float64, math.inf),  # first sample since it is in the area
-            "ssum": ((), np.float64, 0.0),  # sum, number and maximum of its speeds
-            "scount": ((), np.int64, 0),
-            "smax": ((), np.float64, 0.0),
-            "speeding": ((nl,), bool, False),
-            "since": ((nl,), np.float64, 0.0),
-            "top": ((nl,), np.float64, 0.0),
-            "box": ((4,), np.float32, 0.0),
-            "score": ((), np.float32, 0.0),
-            "cls": ((), np.int32, 0),
-            "last": ((2,), np.float64, math.nan),  # last speed, heading
-        }, shared={
-            # the least-squares terms outer([1, t], [1, t, X, Y]) of each track's sample in
-            # each frame of the window (t from a common origin), and their sums
-            "ring": ((k, 2, 4), np.float64, 0.0),
-            "sums": ((2, 4), np.float64, 0.0),
-        })
+        self.state = SlotState(
+            {
+                "first_t": ((), np.float64, math.inf),  # first sample since it is in the area
+                "ssum": ((), np.float64, 0.0),  # sum, number and maximum of its speeds
+                "scount": ((), np.int64, 0),
+                "smax": ((), np.float64, 0.0),
+                "speeding": ((nl,), bool, False),
+                "since": ((nl,), np.float64, 0.0),
+                "top": ((nl,), np.float64, 0.0),
+                "box": ((4,), np.float32, 0.0),
+                "score": ((), np.float32, 0.0),
+                "cls": ((), np.int32, 0),
+                "last": ((2,), np.float64, math.nan),  # last speed, heading
+            },
+            shared={
+                # the least-squares terms outer([1, t], [1, t, X, Y]) of each track's sample in
+                # each frame of the window (t from a common origin), and their sums
+                "ring": ((k, 2, 4), np.float64, 0.0),
+                "sums": ((2, 4), np.float64, 0.0),
+            },
+        )
         self._k = k
         self._ring_t = np.zeros(k)  # the frames in the window: their times ...
         self._head = 0  # ... the next one to write ...
@@ -417,11 +433,18 @@ class SpeedAnalytics:
         if len(tracks):
             ids, rows = rows_in(tracks, (_TRACKING, _RECOVERY))
             if rows is None:
-                per_track = self._step(ids, tracks.xyxy, tracks.score, tracks.class_id, result,
-                                       events)
+                per_track = self._step(
+                    ids, tracks.xyxy, tracks.score, tracks.class_id, result, events
+                )
             elif ids:
-                per_track = self._step(ids, tracks.xyxy[rows], tracks.score[rows],
-                                       tracks.class_id[rows], result, events)
+                per_track = self._step(
+                    ids,
+                    tracks.xyxy[rows],
+                    tracks.score[rows],
+                    tracks.class_id[rows],
+                    result,
+                    events,
+                )
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 slot = self.state.find(e.track_id)
@@ -432,8 +455,15 @@ class SpeedAnalytics:
         result.extras["speed"] = per_track
         return events
 
-    def _step(self, ids: list[int], xyxy: np.ndarray, score: np.ndarray, cls: np.ndarray,
-              result: FrameResult, events: list[Event]) -> dict[str, list]:
+    def _step(
+        self,
+        ids: list[int],
+        xyxy: np.ndarray,
+        score: np.ndarray,
+        cls: np.ndarray,
+        result: FrameResult,
+        events: list[Event],
+    ) -> dict[str, list]:
         cfg = self.config
         st = self.state
         t = float(result.frame.timestamp)
@@ -445,8 +475,9 @@ class SpeedAnalytics:
         k = self._k
         cut = t - cfg.window_s - 1e-9
         drop = []
-        while self._frames and (self._frames == k
-                                or self._ring_t[(self._head - self._frames) % k] < cut):
+        while self._frames and (
+            self._frames == k or self._ring_t[(self._head - self._frames) % k] < cut
+        ):
             drop.append((self._head - self._frames) % k)
             self._frames -= 1
         h = self._head
@@ -460,27 +491,61 @@ class SpeedAnalytics:
                 self._named_zones(ids, result, b.inside)
             if self._own and self._relative and result.frame.size != self._size:
                 self._bind(result.frame.size)
-            b.fp[:] = (t, t - self._origin, oldest, cfg.min_span_s, cfg.max_kmh,
-                       cfg.heading_min_kmh, cfg.release_kmh)
+            b.fp[:] = (
+                t,
+                t - self._origin,
+                oldest,
+                cfg.min_span_s,
+                cfg.max_kmh,
+                cfg.heading_min_kmh,
+                cfg.release_kmh,
+            )
             fired = self._kernels.speed_frame(
-                xyxy, self._to_plane, self._plane_off, self._quad, s, st.ring, st.sums,
-                np.array(drop, np.int64), h, b.fp, r.first_t, r.ssum, r.scount, r.smax, b.ok,
-                b.kmh, b.heading, b.has_heading, b.mean, self._anchors_matrix, self._required,
-                self._edges, self._starts, self._own_cols, b.inside, self._limit, r.speeding,
-                r.top, r.last, b.start, b.stop)
+                xyxy,
+                self._to_plane,
+                self._plane_off,
+                self._quad,
+                s,
+                st.ring,
+                st.sums,
+                np.array(drop, np.int64),
+                h,
+                b.fp,
+                r.first_t,
+                r.ssum,
+                r.scount,
+                r.smax,
+                b.ok,
+                b.kmh,
+                b.heading,
+                b.has_heading,
+                b.mean,
+                self._anchors_matrix,
+                self._required,
+                self._edges,
+                self._starts,
+                self._own_cols,
+                b.inside,
+                self._limit,
+                r.speeding,
+                r.top,
+                r.last,
+                b.start,
+                b.stop,
+            )
             ok, kmh, heading, has_heading, mean = b.ok, b.kmh, b.heading, b.has_heading, b.mean
             r.box = xyxy
             r.score = score
             r.cls = cls
             if fired:
-                self._speeding_events(r, ids, xyxy, kmh, b.start, b.stop, t, result.frame,
-                                      events)
+                self._speeding_events(r, ids, xyxy, kmh, b.start, b.stop, t, result.frame, events)
         else:
             for d in drop:
                 st.sums -= st.ring[:, d]
             st.ring[:, h] = 0.0
             ok, kmh, heading, has_heading = self._numpy_speeds(
-                r, s, np.asarray(xyxy, np.float64), h, oldest, t)
+                r, s, np.asarray(xyxy, np.float64), h, oldest, t
+            )
             mean = np.where(r.scount > 0, r.ssum / np.maximum(r.scount, 1), math.nan)
             r.box = xyxy
             r.score = score
@@ -488,11 +553,17 @@ class SpeedAnalytics:
             if self.limits:
                 self._speeding(r, ids, xyxy, ok, kmh, heading, has_heading, result, events)
         seen = r.scount > 0
-        return {"ids": list(ids), "speed_kmh": _nullable(kmh, ok), "mean_kmh": _nullable(mean, seen),
-                "max_kmh": _nullable(r.smax, seen), "heading_deg": _nullable(heading, has_heading)}
+        return {
+            "ids": list(ids),
+            "speed_kmh": _nullable(kmh, ok),
+            "mean_kmh": _nullable(mean, seen),
+            "max_kmh": _nullable(r.smax, seen),
+            "heading_deg": _nullable(heading, has_heading),
+        }
 
-    def _numpy_speeds(self, r: Any, s: np.ndarray, x: np.ndarray, h: int, oldest: float,
-                      t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _numpy_speeds(
+        self, r: Any, s: np.ndarray, x: np.ndarray, h: int, oldest: float, t: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The vectorised path of the kernel: terms into the ring, sums, velocity, statistics."""
         cfg = self.config
         st = self.state
@@ -512,7 +583,9 @@ class SpeedAnalytics:
         first = np.where(covered, np.minimum(r.first_t, t), math.inf)
         r.first_t = first
         ok = (t - np.maximum(first, oldest) >= cfg.min_span_s - 1e-9) & (den > 1e-12)
-        v = (cnt[:, None] * sums[:, 1, 2:] - sx[:, None] * sums[:, 0, 2:]) / np.where(ok, den, 1.0)[:, None]
+        v = (cnt[:, None] * sums[:, 1, 2:] - sx[:, None] * sums[:, 0, 2:]) / np.where(ok, den, 1.0)[
+            :, None
+        ]
         kmh = np.minimum(_MS_TO_KMH * np.hypot(v[:, 0], v[:, 1]), cfg.max_kmh)
         heading = np.rint(np.degrees(np.arctan2(v[:, 1], v[:, 0])) * 1e6) / 1e6 % 360.0
         used = kmh * ok
@@ -544,10 +617,16 @@ class SpeedAnalytics:
         if b is None:
             nl = len(self.limits)
             b = SimpleNamespace(
-                ok=np.empty(n, bool), has_heading=np.empty(n, bool), kmh=np.empty(n),
-                heading=np.empty(n), mean=np.empty(n), fp=np.empty(7),
-                inside=np.zeros((n, nl), bool), start=np.empty((n, nl), bool),
-                stop=np.empty((n, nl), np.int8))
+                ok=np.empty(n, bool),
+                has_heading=np.empty(n, bool),
+                kmh=np.empty(n),
+                heading=np.empty(n),
+                mean=np.empty(n),
+                fp=np.empty(7),
+                inside=np.zeros((n, nl), bool),
+                start=np.empty((n, nl), bool),
+                stop=np.empty((n, nl), np.int8),
+            )
             self._bufs[n] = b
         return b
 
@@ -581,9 +660,14 @@ class SpeedAnalytics:
                 self._bind(size)
             if self._kernels is not None:
                 geom = np.empty((len(id_list), len(self._own)), bool)
-                self._kernels.zones_inside(boxes, self._anchors.matrix,
-                                           self._anchors.required, self._edges, self._starts,
-                                           geom)
+                self._kernels.zones_inside(
+                    boxes,
+                    self._anchors.matrix,
+                    self._anchors.required,
+                    self._edges,
+                    self._starts,
+                    geom,
+                )
             else:
                 each = self._test(boxes)
                 if self._anchors.single:
@@ -597,9 +681,18 @@ class SpeedAnalytics:
             self._named_zones(id_list, result, inside)
         return inside
 
-    def _speeding(self, r: Any, ids: list[int], xyxy: np.ndarray, ok: np.ndarray,
-                  kmh: np.ndarray, heading: np.ndarray, has_heading: np.ndarray,
-                  result: FrameResult, events: list[Event]) -> None:
+    def _speeding(
+        self,
+        r: Any,
+        ids: list[int],
+        xyxy: np.ndarray,
+        ok: np.ndarray,
+        kmh: np.ndarray,
+        heading: np.ndarray,
+        has_heading: np.ndarray,
+        result: FrameResult,
+        events: list[Event],
+    ) -> None:
         frame = result.frame
         t = float(frame.timestamp)
         inside = self._in_zones(ids, xyxy, result)
@@ -607,8 +700,19 @@ class SpeedAnalytics:
             start = np.empty(inside.shape, bool)
             stop = np.empty(inside.shape, np.int8)
             if not self._kernels.speeding_update(
-                    inside, ok, kmh, heading, has_heading, self._limit, self.config.release_kmh,
-                    r.speeding, r.top, r.last, start, stop):
+                inside,
+                ok,
+                kmh,
+                heading,
+                has_heading,
+                self._limit,
+                self.config.release_kmh,
+                r.speeding,
+                r.top,
+                r.last,
+                start,
+                stop,
+            ):
                 return
             self._speeding_events(r, ids, xyxy, kmh, start, stop, t, frame, events)
             return
@@ -627,9 +731,18 @@ class SpeedAnalytics:
         code = np.where(~inside, 1, np.where(~ok[:, None], 2, 3)) * stop
         self._speeding_events(r, ids, xyxy, kmh, start, code, t, frame, events)
 
-    def _speeding_events(self, r: Any, ids: list[int], xyxy: np.ndarray, kmh: np.ndarray,
-                         start: np.ndarray, stop: np.ndarray, t: float, frame: Frame,
-                         events: list[Event]) -> None:
+    def _speeding_events(
+        self,
+        r: Any,
+        ids: list[int],
+        xyxy: np.ndarray,
+        kmh: np.ndarray,
+        start: np.ndarray,
+        stop: np.ndarray,
+        t: float,
+        frame: Frame,
+        events: list[Event],
+    ) -> None:
         """The ``speeding`` events of this frame: ``stop`` holds the end reason codes."""
         st = self.state
         slots = r.slots
@@ -644,27 +757,53 @@ class SpeedAnalytics:
             st.since[slot, k] = t
             st.top[slot, k] = kmh[row]
             lim = self.limits[k]
-            events.append(Event(
-                "speeding", frame.index, t, ids[row],
-                {"zone": lim.zone_name, "class_id": int(st.cls[slot]),
-                 "score": round(float(st.score[slot]), 4), "box": box_list(xyxy[row]),
-                 "speed_kmh": round(float(kmh[row]), 3), "heading_deg": _opt(last[row, 1]),
-                 "limit_kmh": float(lim.limit_kmh)},
-                phase="start"))
+            events.append(
+                Event(
+                    "speeding",
+                    frame.index,
+                    t,
+                    ids[row],
+                    {
+                        "zone": lim.zone_name,
+                        "class_id": int(st.cls[slot]),
+                        "score": round(float(st.score[slot]), 4),
+                        "box": box_list(xyxy[row]),
+                        "speed_kmh": round(float(kmh[row]), 3),
+                        "heading_deg": _opt(last[row, 1]),
+                        "limit_kmh": float(lim.limit_kmh),
+                    },
+                    phase="start",
+                )
+            )
 
-    def _end(self, slot: int, k: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
+    def _end(
+        self, slot: int, k: int, frame: Frame | None, reason: str, events: list[Event]
+    ) -> None:
         st = self.state
         st.speeding[slot, k] = False
         lim = self.limits[k]
         t = float(frame.timestamp) if frame is not None else 0.0
-        events.append(Event(
-            "speeding", frame.index if frame is not None else -1, t, int(st.ids[slot]),
-            {"zone": lim.zone_name, "class_id": int(st.cls[slot]),
-             "score": round(float(st.score[slot]), 4), "box": box_list(st.box[slot]),
-             "speed_kmh": _opt(st.last[slot, 0]), "heading_deg": _opt(st.last[slot, 1]),
-             "limit_kmh": float(lim.limit_kmh), "max_kmh": round(float(st.top[slot, k]), 3),
-             "duration_s": round(t - float(st.since[slot, k]), 6), "reason": reason},
-            phase="end"))
+        events.append(
+            Event(
+                "speeding",
+                frame.index if frame is not None else -1,
+                t,
+                int(st.ids[slot]),
+                {
+                    "zone": lim.zone_name,
+                    "class_id": int(st.cls[slot]),
+                    "score": round(float(st.score[slot]), 4),
+                    "box": box_list(st.box[slot]),
+                    "speed_kmh": _opt(st.last[slot, 0]),
+                    "heading_deg": _opt(st.last[slot, 1]),
+                    "limit_kmh": float(lim.limit_kmh),
+                    "max_kmh": round(float(st.top[slot, k]), 3),
+                    "duration_s": round(t - float(st.since[slot, k]), 6),
+                    "reason": reason,
+                },
+                phase="end",
+            )
+        )
 
     def finish(self, frame: Frame | None) -> list[Event]:
         """End of stream: a ``speeding`` end (``reason`` ``"end_of_stream"``) for each open one."""

@@ -3,7 +3,8 @@
 One job: the :class:`StationaryAnalytics` pipeline step, configured by a validated
 :class:`StationaryConfig`.  Each frame the box of every observed track is compared with
 the reference box of its still period, for all tracks at once, on arrays indexed by a
-track-slot map; Python runs only for the events that fire.  The rule is the
+track-slot map (numpy, or one compiled call: :func:`livetrack.analytics.kernels.still_update`);
+Python runs only for the events that fire.  The rule is the
 persistence test of stationary-object detection in surveillance video (an object whose
 position stays within a small radius for a set time; e.g. Bayona et al., "Comparative
 evaluation of stationary foreground object detection algorithms based on background
@@ -67,7 +68,8 @@ def _positive(value: Any, name: str, zero_ok: bool = False) -> float:
     )
     if not ok:
         raise ConfigError(
-            f"StationaryConfig {name}={value!r} must be a finite number {'>=' if zero_ok else '>'} 0"
+            f"StationaryConfig {name}={value!r} must be a finite number "
+            f"{'>=' if zero_ok else '>'} 0"
         )
     return float(value)
 
@@ -102,10 +104,10 @@ class StationaryConfig:
     --------
     >>> StationaryConfig(seconds=5, tolerance=0.1, release_tolerance=0.3).release_tolerance
     0.3
-    >>> StationaryConfig(tolerance=0.3, release_tolerance=0.1)
+    >>> StationaryConfig(tolerance=0.3, release_tolerance=0.1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    livetrack.errors.ConfigError: StationaryConfig release_tolerance=0.1 must be >= tolerance=0.3 (the hysteresis); raise it
+    livetrack.errors.ConfigError: StationaryConfig release_tolerance=0.1 must be >= ...
     """
 
     seconds: float = 10.0
@@ -130,9 +132,13 @@ class StationaryConfig:
             try:
                 classes = tuple(int(c) for c in self.classes)
             except (TypeError, ValueError):
-                raise ConfigError(f"StationaryConfig classes={self.classes!r} must be a list of class ids") from None
+                raise ConfigError(
+                    f"StationaryConfig classes={self.classes!r} must be a list of class ids"
+                ) from None
             if not classes:
-                raise ConfigError("StationaryConfig classes is empty; give class ids or None for all")
+                raise ConfigError(
+                    "StationaryConfig classes is empty; give class ids or None for all"
+                )
             object.__setattr__(self, "classes", classes)
 
 
@@ -176,18 +182,20 @@ class StationaryAnalytics:
         self.config = config
         self._ratio = config.release_tolerance / config.tolerance
         self._classes = None if config.classes is None else np.array(config.classes, np.int64)
-        self.state = SlotState({
-            "ref": ((4,), np.float64, 0.0),  # reference box of the still period
-            "tol": ((4,), np.float64, 0.0),  # its tolerance in pixels ...
-            "rtol": ((4,), np.float64, 0.0),  # ... and its release tolerance
-            "since": ((), np.float64, 0.0),  # first frame of the still period
-            "start_at": ((), np.float64, math.inf),  # when it becomes stationary
-            "last_seen": ((), np.float64, -math.inf),
-            "still": ((), bool, False),
-            "box": ((4,), np.float32, 0.0),
-            "score": ((), np.float32, 0.0),
-            "cls": ((), np.int32, 0),
-        })
+        self.state = SlotState(
+            {
+                "ref": ((4,), np.float64, 0.0),  # reference box of the still period
+                "tol": ((4,), np.float64, 0.0),  # its tolerance in pixels ...
+                "rtol": ((4,), np.float64, 0.0),  # ... and its release tolerance
+                "since": ((), np.float64, 0.0),  # first frame of the still period
+                "start_at": ((), np.float64, math.inf),  # when it becomes stationary
+                "last_seen": ((), np.float64, -math.inf),
+                "still": ((), bool, False),
+                "box": ((4,), np.float32, 0.0),
+                "score": ((), np.float32, 0.0),
+                "cls": ((), np.int32, 0),
+            }
+        )
         self.stationary_ids: set[int] = set()
         self._ids_snapshot: list[int] = []
 
@@ -214,16 +222,25 @@ class StationaryAnalytics:
         if len(tracks):
             ids, rows = rows_in(tracks, (_TRACKING,))
             if self._classes is not None and ids:
-                keep = np.isin(tracks.class_id if rows is None else tracks.class_id[rows],
-                               self._classes)
+                keep = np.isin(
+                    tracks.class_id if rows is None else tracks.class_id[rows], self._classes
+                )
                 rows = np.flatnonzero(keep) if rows is None else rows[keep]
                 ids = tracks.id[rows].tolist()
             if rows is None:
-                n_moving += self._step(ids, tracks.xyxy, tracks.score, tracks.class_id, frame, t,
-                                       events)
+                n_moving += self._step(
+                    ids, tracks.xyxy, tracks.score, tracks.class_id, frame, t, events
+                )
             elif ids:
-                n_moving += self._step(ids, tracks.xyxy[rows], tracks.score[rows],
-                                       tracks.class_id[rows], frame, t, events)
+                n_moving += self._step(
+                    ids,
+                    tracks.xyxy[rows],
+                    tracks.score[rows],
+                    tracks.class_id[rows],
+                    frame,
+                    t,
+                    events,
+                )
             coasting, _ = rows_in(tracks, (_RECOVERY,))
             if coasting:
                 n_moving += sum(1 for tid in coasting if tid not in self.stationary_ids)
@@ -241,12 +258,23 @@ class StationaryAnalytics:
                     st.release(e.track_id)
         if events:
             self._ids_snapshot = sorted(self.stationary_ids)
-        result.extras["stationary"] = {"stationary": len(self.stationary_ids),
-                                       "moving": n_moving, "ids": self._ids_snapshot}
+        result.extras["stationary"] = {
+            "stationary": len(self.stationary_ids),
+            "moving": n_moving,
+            "ids": self._ids_snapshot,
+        }
         return events
 
-    def _step(self, ids: list[int], xyxy: np.ndarray, score: np.ndarray, cls: np.ndarray,
-              frame: Frame, t: float, events: list[Event]) -> int:
+    def _step(
+        self,
+        ids: list[int],
+        xyxy: np.ndarray,
+        score: np.ndarray,
+        cls: np.ndarray,
+        frame: Frame,
+        t: float,
+        events: list[Event],
+    ) -> int:
         """Update the observed tracks; the number of them that are not stationary."""
         cfg = self.config
         r = self.state.rows_for(ids)
@@ -286,69 +314,157 @@ class StationaryAnalytics:
             r.start_at[start] = math.inf
             r.still = still | start
             for row in start.nonzero()[0].tolist():
-                self._start_event(ids[row], cls[row], score[row], xyxy[row], t - r.since[row],
-                                  frame, events)
+                self._start_event(
+                    ids[row], cls[row], score[row], xyxy[row], t - r.since[row], frame, events
+                )
             still = r.still
         return len(ids) - int(np.count_nonzero(still))
 
-    def _step_numba(self, r: Any, ids: list[int], xyxy: np.ndarray, score: np.ndarray,
-                    cls: np.ndarray, frame: Frame, t: float, events: list[Event]) -> int:
+    def _step_numba(
+        self,
+        r: Any,
+        ids: list[int],
+        xyxy: np.ndarray,
+        score: np.ndarray,
+        cls: np.ndarray,
+        frame: Frame,
+        t: float,
+        events: list[Event],
+    ) -> int:
         """:meth:`_step` with the per-track arithmetic in one compiled kernel."""
         cfg = self.config
         n = len(ids)
         ended, gap, started = (np.empty(n, bool) for _ in range(3))
         end_since, end_last = np.empty(n), np.empty(n)
         counts = self._kernels.still_update(
-            xyxy, r.ref, r.tol, r.rtol, r.since, r.start_at, r.last_seen, r.still, t,
-            cfg.max_gap_s, cfg.tolerance, cfg.min_tolerance_px, self._ratio, cfg.seconds,
-            ended, gap, end_since, end_last, started)
+            xyxy,
+            r.ref,
+            r.tol,
+            r.rtol,
+            r.since,
+            r.start_at,
+            r.last_seen,
+            r.still,
+            t,
+            cfg.max_gap_s,
+            cfg.tolerance,
+            cfg.min_tolerance_px,
+            self._ratio,
+            cfg.seconds,
+            ended,
+            gap,
+            end_since,
+            end_last,
+            started,
+        )
         if counts >= 65536:
             for row in ended.nonzero()[0].tolist():
-                self._end_event(ids[row], r.cls[row], r.score[row], r.box[row],
-                                end_last[row] - end_since[row],
-                                "unseen" if gap[row] else "moved", frame, events)
+                self._end_event(
+                    ids[row],
+                    r.cls[row],
+                    r.score[row],
+                    r.box[row],
+                    end_last[row] - end_since[row],
+                    "unseen" if gap[row] else "moved",
+                    frame,
+                    events,
+                )
         r.box = xyxy
         r.score = score
         r.cls = cls
         if counts % 65536:
             for row in started.nonzero()[0].tolist():
-                self._start_event(ids[row], cls[row], score[row], xyxy[row],
-                                  t - r.since[row], frame, events)
+                self._start_event(
+                    ids[row], cls[row], score[row], xyxy[row], t - r.since[row], frame, events
+                )
         return n - int(np.count_nonzero(r.still))
 
-    def _start_event(self, tid: int, cls: Any, score: Any, box: np.ndarray, still_s: float,
-                     frame: Frame, events: list[Event]) -> None:
+    def _start_event(
+        self,
+        tid: int,
+        cls: Any,
+        score: Any,
+        box: np.ndarray,
+        still_s: float,
+        frame: Frame,
+        events: list[Event],
+    ) -> None:
         self.stationary_ids.add(tid)
-        events.append(Event(
-            "stationary", frame.index, float(frame.timestamp), tid,
-            {"class_id": int(cls), "score": round(float(score), 4), "box": box_list(box),
-             "duration_s": round(float(still_s), 6)},
-            phase="start"))
+        events.append(
+            Event(
+                "stationary",
+                frame.index,
+                float(frame.timestamp),
+                tid,
+                {
+                    "class_id": int(cls),
+                    "score": round(float(score), 4),
+                    "box": box_list(box),
+                    "duration_s": round(float(still_s), 6),
+                },
+                phase="start",
+            )
+        )
 
-    def _end_event(self, tid: int, cls: Any, score: Any, box: np.ndarray, still_s: float,
-                   reason: str, frame: Frame | None, events: list[Event]) -> None:
+    def _end_event(
+        self,
+        tid: int,
+        cls: Any,
+        score: Any,
+        box: np.ndarray,
+        still_s: float,
+        reason: str,
+        frame: Frame | None,
+        events: list[Event],
+    ) -> None:
         self.stationary_ids.discard(tid)
-        events.append(Event(
-            "stationary", frame.index if frame is not None else -1,
-            float(frame.timestamp) if frame is not None else 0.0, tid,
-            {"class_id": int(cls), "score": round(float(score), 4), "box": box_list(box),
-             "duration_s": round(float(still_s), 6), "reason": reason},
-            phase="end"))
+        events.append(
+            Event(
+                "stationary",
+                frame.index if frame is not None else -1,
+                float(frame.timestamp) if frame is not None else 0.0,
+                tid,
+                {
+                    "class_id": int(cls),
+                    "score": round(float(score), 4),
+                    "box": box_list(box),
+                    "duration_s": round(float(still_s), 6),
+                    "reason": reason,
+                },
+                phase="end",
+            )
+        )
 
     def _end_row(self, r: Any, row: int, frame: Frame, reason: str, events: list[Event]) -> None:
         """End a stationary track of the working set (its box and times from last frame)."""
-        self._end_event(r.ids[row], r.cls[row], r.score[row], r.box[row],
-                        r.last_seen[row] - r.since[row], reason, frame, events)
+        self._end_event(
+            r.ids[row],
+            r.cls[row],
+            r.score[row],
+            r.box[row],
+            r.last_seen[row] - r.since[row],
+            reason,
+            frame,
+            events,
+        )
 
     def _end(self, slot: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
         """End a stationary track through its slot."""
         st = self.state
         st.still[slot] = False
-        self._end_event(int(st.ids[slot]), st.cls[slot], st.score[slot], st.box[slot],
-                        st.last_seen[slot] - st.since[slot], reason, frame, events)
+        self._end_event(
+            int(st.ids[slot]),
+            st.cls[slot],
+            st.score[slot],
+            st.box[slot],
+            st.last_seen[slot] - st.since[slot],
+            reason,
+            frame,
+            events,
+        )
 
     def finish(self, frame: Frame | None) -> list[Event]:
-        """End of stream: a ``stationary`` end (``reason`` ``"end_of_stream"``) for each open one."""
+        """End of stream: ``stationary`` ends (``reason`` ``"end_of_stream"``) for the open ones."""
         events: list[Event] = []
         st = self.state
         for slot in st.live().tolist():

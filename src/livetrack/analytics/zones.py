@@ -3,9 +3,10 @@
 One job: the :class:`ZoneAnalytics` pipeline step, configured by one validated
 :class:`Zone` per polygon.  Each frame every confirmed track (``TRACKING``, or
 ``RECOVERY`` judged on its predicted box) is tested against every zone at once
-(:class:`~livetrack.analytics.geometry.PolygonSet` over tracks x zones); the per-track,
-per-zone state lives in arrays indexed by a track-slot map, and Python runs only for the
-events that fire.  Counting the presence of objects in image regions with an entry and
+(:class:`~livetrack.analytics.geometry.PolygonSet` over tracks x zones, or one compiled
+call, :func:`livetrack.analytics.kernels.zone_update`); the per-track, per-zone state
+lives in arrays indexed by a track-slot map, and Python runs only for the events that
+fire.  Counting the presence of objects in image regions with an entry and
 exit persistence is the "region of interest" analytics of video surveillance systems
 (e.g. the virtual zones of Fuentes & Velastin, "People tracking in surveillance
 applications", Image and Vision Computing 24(11), 2006); no single paper is implemented.
@@ -67,7 +68,6 @@ _RECOVERY = STATE_CODES.index(TrackState.RECOVERY)
 _LIVE = (_TRACKING, _RECOVERY)  # confirmed tracks, seen or coasting
 
 
-
 def _count(value: Any, name: str, zone: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise ConfigError(f"zone {zone!r}: {name}={value!r} must be an integer >= {low}")
@@ -82,7 +82,9 @@ def _number(value: Any, name: str, zone: str, low: float = 0.0, high: float = ma
         or not low <= float(value) <= high
     ):
         upper = "" if high == math.inf else f" and <= {high}"
-        raise ConfigError(f"zone {zone!r}: {name}={value!r} must be a finite number >= {low}{upper}")
+        raise ConfigError(
+            f"zone {zone!r}: {name}={value!r} must be a finite number >= {low}{upper}"
+        )
     return float(value)
 
 
@@ -149,7 +151,9 @@ class Zone:
         if not isinstance(name, str) or not name.strip():
             raise ConfigError(f"zone name {name!r} must be a non-empty string")
         if self.anchor not in ANCHORS:
-            raise ConfigError(f"zone {name!r}: anchor {self.anchor!r} is not one of: {', '.join(ANCHORS)}")
+            raise ConfigError(
+                f"zone {name!r}: anchor {self.anchor!r} is not one of: {', '.join(ANCHORS)}"
+            )
         poly = check_polygon(self.polygon, name, self.units)
         object.__setattr__(self, "polygon", tuple((float(x), float(y)) for x, y in poly))
         _count(self.inertia, "inertia", name, 1)
@@ -158,15 +162,21 @@ class Zone:
             try:
                 classes = tuple(_count(c, "classes item", name, -1) for c in self.classes)
             except TypeError:
-                raise ConfigError(f"zone {name!r}: classes={self.classes!r} must be a list of class ids") from None
+                raise ConfigError(
+                    f"zone {name!r}: classes={self.classes!r} must be a list of class ids"
+                ) from None
             if not classes:
-                raise ConfigError(f"zone {name!r}: classes is empty; give class ids or None for all")
+                raise ConfigError(
+                    f"zone {name!r}: classes is empty; give class ids or None for all"
+                )
             object.__setattr__(self, "classes", classes)
         min_area = _number(self.min_area, "min_area", name)
         if self.max_area is not None:
             max_area = _number(self.max_area, "max_area", name)
             if max_area < min_area:
-                raise ConfigError(f"zone {name!r}: max_area={max_area} is below min_area={min_area}")
+                raise ConfigError(
+                    f"zone {name!r}: max_area={max_area} is below min_area={min_area}"
+                )
         _number(self.min_score, "min_score", name, 0.0, 1.0)
         loiter = self.loiter_s
         if isinstance(loiter, Mapping):
@@ -238,9 +248,14 @@ class ZoneAnalytics:
         names: set[str] = set()
         for z in zones:
             if not isinstance(z, Zone):
-                raise ConfigError(f"ZoneAnalytics: {z!r} is not a Zone; build it with Zone(name, polygon)")
+                raise ConfigError(
+                    f"ZoneAnalytics: {z!r} is not a Zone; build it with Zone(name, polygon)"
+                )
             if z.name in names:
-                raise ConfigError(f"ZoneAnalytics: zone name {z.name!r} is used twice; give each zone its own name")
+                raise ConfigError(
+                    f"ZoneAnalytics: zone name {z.name!r} is used twice; "
+                    "give each zone its own name"
+                )
             names.add(z.name)
         self.zones = zones
         self.names = tuple(z.name for z in zones)
@@ -261,21 +276,27 @@ class ZoneAnalytics:
         self._one_delay = bool((self._inertia == self._exit_delay).all())
         if not self._relative:
             self._bind((1, 1))
-        self.state = SlotState({
-            "inside": ((nz,), bool, False),
-            "pending": ((nz,), np.int32, 0),  # consecutive frames against the state
-            "change_t": ((nz,), np.float64, 0.0),  # timestamp of the first of them
-            "enter_t": ((nz,), np.float64, 0.0),
-            "loiter_at": ((nz,), np.float64, math.inf),  # when loitering starts
-            "loitering": ((nz,), bool, False),
-            "ever": ((nz,), bool, False),
-            "cls": ((), np.int64, np.iinfo(np.int64).min),  # class the caches below were made for
-            "class_ok": ((nz,), bool, True),
-            "thr": ((nz,), np.float64, math.inf),  # loitering threshold of the class
-            "box": ((4,), np.float32, 0.0),
-            "score": ((), np.float32, 0.0),
-            "last_seen": ((), np.float64, 0.0),
-        })
+        self.state = SlotState(
+            {
+                "inside": ((nz,), bool, False),
+                "pending": ((nz,), np.int32, 0),  # consecutive frames against the state
+                "change_t": ((nz,), np.float64, 0.0),  # timestamp of the first of them
+                "enter_t": ((nz,), np.float64, 0.0),
+                "loiter_at": ((nz,), np.float64, math.inf),  # when loitering starts
+                "loitering": ((nz,), bool, False),
+                "ever": ((nz,), bool, False),
+                "cls": (
+                    (),
+                    np.int64,
+                    np.iinfo(np.int64).min,
+                ),  # class the caches below were made for
+                "class_ok": ((nz,), bool, True),
+                "thr": ((nz,), np.float64, math.inf),  # loitering threshold of the class
+                "box": ((4,), np.float32, 0.0),
+                "score": ((), np.float32, 0.0),
+                "last_seen": ((), np.float64, 0.0),
+            }
+        )
         self.members: dict[str, dict[int, int]] = {n: {} for n in self.names}
         self._loitering: dict[str, set[int]] = {n: set() for n in self.names}
         self._snapshot: dict[str, Any] = {}
@@ -308,16 +329,31 @@ class ZoneAnalytics:
             if rows is None:
                 self._step(ids, tracks.xyxy, tracks.class_id, tracks.score, frame, t, events)
             elif ids:
-                self._step(ids, tracks.xyxy[rows], tracks.class_id[rows], tracks.score[rows],
-                           frame, t, events)
+                self._step(
+                    ids,
+                    tracks.xyxy[rows],
+                    tracks.class_id[rows],
+                    tracks.score[rows],
+                    frame,
+                    t,
+                    events,
+                )
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self._close(e.track_id, frame, "track_ended", events)
         result.extras["zones"] = self._current()
         return events
 
-    def _step(self, ids: list[int], xyxy: np.ndarray, class_id: np.ndarray, score: np.ndarray,
-              frame: Frame, t: float, events: list[Event]) -> None:
+    def _step(
+        self,
+        ids: list[int],
+        xyxy: np.ndarray,
+        class_id: np.ndarray,
+        score: np.ndarray,
+        frame: Frame,
+        t: float,
+        events: list[Event],
+    ) -> None:
         r = self.state.rows_for(ids)
         stale = r.cls != class_id
         if np.count_nonzero(stale):
@@ -325,10 +361,26 @@ class ZoneAnalytics:
         if self._kernels is not None:
             toggled = self._buffer(len(ids), 0)
             fire = self._kernels.zone_update(
-                xyxy, self._anchors.matrix, self._anchors.required,
-                self._edges, self._starts, self._filters, r.class_ok, self._min_area,
-                self._max_area, self._min_score, score, r.inside, r.pending, r.change_t,
-                self._inertia, self._exit_delay, r.loiter_at, t, toggled)
+                xyxy,
+                self._anchors.matrix,
+                self._anchors.required,
+                self._edges,
+                self._starts,
+                self._filters,
+                r.class_ok,
+                self._min_area,
+                self._max_area,
+                self._min_score,
+                score,
+                r.inside,
+                r.pending,
+                r.change_t,
+                self._inertia,
+                self._exit_delay,
+                r.loiter_at,
+                t,
+                toggled,
+            )
             r.box = xyxy
             r.score = score
             r.last_seen.fill(t)
@@ -367,18 +419,44 @@ class ZoneAnalytics:
         if fire:
             self._fire(r, toggled, ids, class_id, score, xyxy, frame, t, events)
 
-    def _fire(self, r: Any, toggled: np.ndarray, ids: list[int], class_id: np.ndarray,
-              score: np.ndarray, xyxy: np.ndarray, frame: Frame, t: float,
-              events: list[Event]) -> None:
+    def _fire(
+        self,
+        r: Any,
+        toggled: np.ndarray,
+        ids: list[int],
+        class_id: np.ndarray,
+        score: np.ndarray,
+        xyxy: np.ndarray,
+        frame: Frame,
+        t: float,
+        events: list[Event],
+    ) -> None:
         """Apply this frame's entries, exits and loitering starts, and emit their events."""
         if self._kernels is not None:
             n = len(ids)
             enter, leave, loit, inside, was_loit, ever_before = (
-                self._buffer(n, k) for k in range(1, 7))
+                self._buffer(n, k) for k in range(1, 7)
+            )
             enter_before = self._buffer(n, 7)
-            self._kernels.zone_apply(toggled, r.inside, r.pending, r.change_t, r.enter_t,
-                                     r.loiter_at, r.thr, r.loitering, r.ever, t, enter, leave,
-                                     loit, inside, was_loit, ever_before, enter_before)
+            self._kernels.zone_apply(
+                toggled,
+                r.inside,
+                r.pending,
+                r.change_t,
+                r.enter_t,
+                r.loiter_at,
+                r.thr,
+                r.loitering,
+                r.ever,
+                t,
+                enter,
+                leave,
+                loit,
+                inside,
+                was_loit,
+                ever_before,
+                enter_before,
+            )
         else:
             inside = r.inside
             enter = toggled & ~inside
@@ -415,40 +493,99 @@ class ZoneAnalytics:
                     self.members[name][tid] = cls
                     self._dirty = True
                     self._changed.add(name)
-                    events.append(Event("zone_enter", frame.index, t, tid,
-                                        {**base, "before": before, "after": _where(cur, ever)},
-                                        phase="start"))
+                    events.append(
+                        Event(
+                            "zone_enter",
+                            frame.index,
+                            t,
+                            tid,
+                            {**base, "before": before, "after": _where(cur, ever)},
+                            phase="start",
+                        )
+                    )
                 if loit[row, z]:
                     self._loitering[name].add(tid)
                     self._dirty = True
                     self._changed.add(name)
                     w = _where(cur, ever)
-                    events.append(Event("loitering", frame.index, t, tid,
-                                        {**base, "dwell_s": _secs(t - r.enter_t[row, z]),
-                                         "before": w, "after": w}, phase="start"))
+                    events.append(
+                        Event(
+                            "loitering",
+                            frame.index,
+                            t,
+                            tid,
+                            {
+                                **base,
+                                "dwell_s": _secs(t - r.enter_t[row, z]),
+                                "before": w,
+                                "after": w,
+                            },
+                            phase="start",
+                        )
+                    )
                 if leave[row, z]:
                     dwell = _secs(r.change_t[row, z] - enter_before[row, z])
-                    cur = self._exit(tid, name, base, dwell, "left", cur, ever,
-                                     bool(was_loit[row, z]), frame, events)
+                    cur = self._exit(
+                        tid,
+                        name,
+                        base,
+                        dwell,
+                        "left",
+                        cur,
+                        ever,
+                        bool(was_loit[row, z]),
+                        frame,
+                        events,
+                    )
 
-    def _exit(self, tid: int, name: str, base: dict[str, Any], dwell: float, reason: str,
-              cur: list[str], ever: list[str], loitering: bool, frame: Frame | None,
-              events: list[Event]) -> list[str]:
+    def _exit(
+        self,
+        tid: int,
+        name: str,
+        base: dict[str, Any],
+        dwell: float,
+        reason: str,
+        cur: list[str],
+        ever: list[str],
+        loitering: bool,
+        frame: Frame | None,
+        events: list[Event],
+    ) -> list[str]:
         index = frame.index if frame is not None else -1
         t = float(frame.timestamp) if frame is not None else 0.0
         before = _where(cur, ever)
         if loitering:
             self._loitering[name].discard(tid)
-            events.append(Event("loitering", index, t, tid,
-                                {**base, "dwell_s": dwell, "reason": reason, "before": before,
-                                 "after": before}, phase="end"))
+            events.append(
+                Event(
+                    "loitering",
+                    index,
+                    t,
+                    tid,
+                    {**base, "dwell_s": dwell, "reason": reason, "before": before, "after": before},
+                    phase="end",
+                )
+            )
         cur = [c for c in cur if c != name]
         self.members[name].pop(tid, None)
         self._dirty = True
         self._changed.add(name)
-        events.append(Event("zone_exit", index, t, tid,
-                            {**base, "dwell_s": dwell, "reason": reason, "before": before,
-                             "after": _where(cur, ever)}, phase="end"))
+        events.append(
+            Event(
+                "zone_exit",
+                index,
+                t,
+                tid,
+                {
+                    **base,
+                    "dwell_s": dwell,
+                    "reason": reason,
+                    "before": before,
+                    "after": _where(cur, ever),
+                },
+                phase="end",
+            )
+        )
         return cur
 
     def _close(self, track_id: int, frame: Frame | None, reason: str, events: list[Event]) -> None:
@@ -470,8 +607,18 @@ class ZoneAnalytics:
                 # until the first frame of a pending exit, else the last frame seen
                 end = st.change_t[slot, z] if st.pending[slot, z] else st.last_seen[slot]
                 dwell = _secs(end - st.enter_t[slot, z])
-                cur = self._exit(track_id, name, base, dwell, reason, cur, ever,
-                                 bool(st.loitering[slot, z]), frame, events)
+                cur = self._exit(
+                    track_id,
+                    name,
+                    base,
+                    dwell,
+                    reason,
+                    cur,
+                    ever,
+                    bool(st.loitering[slot, z]),
+                    frame,
+                    events,
+                )
         st.release(track_id)
 
     def finish(self, frame: Frame | None) -> list[Event]:
@@ -520,14 +667,17 @@ class ZoneAnalytics:
         that did not change keep their entry)."""
         if self._dirty:
             snap = dict(self._snapshot)
-            for name in (self._changed if self._snapshot else self.names):
+            for name in self._changed if self._snapshot else self.names:
                 members = self.members[name]
                 by_class: dict[int, int] = {}
                 for c in members.values():
                     by_class[c] = by_class.get(c, 0) + 1
-                snap[name] = {"ids": sorted(members), "count": len(members),
-                              "by_class": dict(sorted(by_class.items())),
-                              "loitering": sorted(self._loitering[name])}
+                snap[name] = {
+                    "ids": sorted(members),
+                    "count": len(members),
+                    "by_class": dict(sorted(by_class.items())),
+                    "loitering": sorted(self._loitering[name]),
+                }
             self._snapshot = {name: snap[name] for name in self.names}
             self._dirty = False
             self._changed = set()

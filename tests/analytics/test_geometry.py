@@ -243,3 +243,17 @@ def test_points_on_a_nearly_horizontal_edge_of_a_concave_polygon():
     on_top = np.array([[x, x * 1e-14] for x in (0.5, 3.3, 7.1, 9.9)])
     assert points_in_polygon(on_top, dart).all()
     assert not points_in_polygon(on_top - [0, 1e-3], dart).any()
+
+
+def test_bind_tests_boxes_as_the_anchor_points_would():
+    rng = np.random.default_rng(3)
+    boxes = np.sort(rng.uniform(-5, 25, (400, 2, 2)), axis=1).transpose(0, 2, 1).reshape(-1, 4)
+    boxes = boxes[:, [0, 2, 1, 3]].astype(np.float32)  # x1 < x2, y1 < y2
+    for polys in ([SQUARE, SQUARE + 8], [SQUARE, ELL + 5]):  # convex only, and mixed
+        ps = PolygonSet(polys)
+        for names in (["bottom_center"], ["center", "all_corners"]):
+            anchors = AnchorSet(names)
+            got = ps.bind(anchors)(boxes)
+            pts = anchors.points(boxes)
+            want = np.stack([ps.contains(pts[:, u]) for u in range(pts.shape[1])], axis=1)
+            assert got.tolist() == want.tolist()

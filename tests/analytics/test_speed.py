@@ -230,3 +230,21 @@ def test_speed_config_errors(kwargs, match):
         SpeedConfig(**{"calibration": CAL, **kwargs})
     with pytest.raises(ConfigError, match="limit_kmh=0"):
         SpeedLimit("a", 0)
+
+
+def test_long_runs_and_wall_clock_timestamps_keep_the_speed_exact(script):
+    # 2 fps for 30 minutes from a wall-clock origin: the sums' time origin moves every 600 s
+    step = SpeedAnalytics(SpeedConfig(CAL, window_s=3.0, min_span_s=1.0, max_samples=8))
+    n = 3600
+    t0 = 1.7e9
+    times = [t0 + i / 2 for i in range(n)]
+    x = 30 + 20 * np.sin(np.arange(n) / 2 / 60)  # back and forth along X, 1 minute period
+    world = np.stack([x, np.full(n, 40.0)], axis=1)
+    script.run([step], frames_of(world), times=times)
+    speed = speed_of(script.results[-1].extras["speed"], 1)["speed_kmh"]
+    # the least-squares slope of the samples of the last 3 s (7 at 2 fps, ends included)
+    t = np.arange(n - 7, n) / 2
+    expect = 3.6 * abs(np.polyfit(t, 30 + 20 * np.sin(t / 60), 1)[0])
+    # float32 boxes round the positions to ~1e-5 px: measured 5e-6 relative on this slow speed
+    assert speed == pytest.approx(expect, rel=1e-4)
+    assert step._origin > t0 + 1200  # the origin moved (twice), the sums moved with it

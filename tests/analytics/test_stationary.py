@@ -140,3 +140,18 @@ def test_config_errors_are_one_line(kwargs, match):
     with pytest.raises(ConfigError, match=match) as info:
         StationaryConfig(**kwargs)
     assert "\n" not in str(info.value)
+
+
+def test_seen_again_just_after_the_gap_ran_out_ends_and_starts_a_new_period(script):
+    step = step_of(max_gap_s=0.9)
+    # last seen at frame 59; the frames without it are not given to the step at all (a
+    # tracker that reports nothing calls no step), so the gap is found when it is seen again
+    frames = [[(1, moved())] for _ in range(60)] + [[(1, moved())] for _ in range(60)]
+    times = [i / 25 for i in range(60)] + [(i + 23) / 25 for i in range(60, 120)]
+    events = script.run([step], frames, times=times, finish=False)
+    assert brief(events) == [
+        ("stationary", "start", 50, 1, None),
+        ("stationary", "end", 60, 1, "unseen"),
+        ("stationary", "start", 110, 1, None),
+    ]
+    assert events[1].data["duration_s"] == pytest.approx(59 / 25)

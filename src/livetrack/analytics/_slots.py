@@ -169,7 +169,7 @@ class SlotState:
 
 def box_list(box: np.ndarray) -> list[float]:
     """A box as ``[x1, y1, x2, y2]`` Python floats rounded to 0.01 pixel (event data)."""
-    return [round(float(v), 2) for v in box]
+    return [round(v, 2) for v in np.asarray(box, np.float64).tolist()]
 
 
 _EMPTY_ROWS = np.zeros(0, np.intp)

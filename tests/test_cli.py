@@ -220,11 +220,12 @@ def test_demo_scores_against_truth(tmp_path, capsys):
     out_dir = tmp_path / "demo"
     assert main(["demo", "--out", str(out_dir), "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "against exact ground truth" in out
+    assert "against exact ground truth" in out and "analytics against the scene's script" in out
     coverage = float(out.split("ground truth: ")[1].split("%")[0])
-    assert coverage > 80.0, out  # measured 85.8
-    for name in ("annotated.mp4", "tracks.txt", "events.jsonl", "summary.json"):
-        assert (out_dir / name).exists(), name
+    assert coverage > 90.0, out  # measured 97.8 on scene seeds 0-3
+    for name in ("annotated.mp4", "tracks.txt", "events.jsonl", "summary.json", "frame.jpg"):
+        assert (out_dir / "street" / name).exists(), name
+    assert (out_dir / "events.sqlite").is_file() and "livetrack events" in out
 
 
 def test_detect_with_colour_rules_on_image_folder(tmp_path, capsys):

@@ -270,7 +270,15 @@ def zone_visits(scenario: Scenario, polygon: Sequence[Point], n_frames: int | No
 
 
 def _street() -> Scenario:
-    """A road seen obliquely: two cars, three walkers, one waits, one leaves a bag."""
+    """A road seen obliquely: two cars, three walkers, one waits, one leaves a bag.
+
+    The actors are timed so that no two of them touch in the image (a merged
+    motion blob is a tracking problem, not an analytics one): car_b passes
+    (frames 20-87), car_a (30-130), the walker crosses the road (60-200), the
+    waiter walks into the wait zone and stands 5 s (140-390), the dropper walks
+    by and leaves a bag at frame 260 (200-330), a parcel lying there from the
+    start is taken away at frame 200.
+    """
     fps = 25.0
     # the calibrated area: a 30 m x 24 m patch of ground, near edge at the image bottom
     image_points = ((20.0, 236.0), (300.0, 236.0), (232.0, 112.0), (88.0, 112.0))
@@ -286,13 +294,13 @@ def _street() -> Scenario:
 
     actors = (
         drive("car_a", 7.0, -5.0, 35.0, 30, 36.0, (30, 215, 235)),       # 36 km/h, left to right
-        drive("car_b", 15.0, 35.0, -5.0, 150, 54.0, (150, 40, 20)),      # 54 km/h, right to left
+        drive("car_b", 15.0, 35.0, -5.0, 20, 54.0, (150, 40, 20)),       # 54 km/h, right to left
         # a walker crossing the road towards the camera, through the counting line
         Actor("walker", "person", ((60, 24.0, 23.0), (200, 24.0, 3.0)), 5.5, 12.0,
               "ellipse", (200, 150, 255), world=True),
         # a person who walks into the waiting zone, stands 5 s, and walks on
-        Actor("waiter", "person", ((40, -2.0, 8.0), (110, 6.0, 8.0), (235, 6.0, 8.0),
-                                   (300, -2.0, 8.0)), 5.5, 12.0, "ellipse", (20, 20, 125),
+        Actor("waiter", "person", ((140, -2.0, 8.0), (200, 6.0, 8.0), (325, 6.0, 8.0),
+                                   (390, -2.0, 8.0)), 5.5, 12.0, "ellipse", (20, 20, 125),
               world=True),
         # a person who leaves a bag at frame 260 and walks away
         Actor("dropper", "person", ((200, 32.0, 19.0), (260, 20.0, 19.0), (330, 6.0, 19.0)),

@@ -75,6 +75,9 @@ class AbandonedConfig:
         IoU above which a region is a stopped tracked object, not an alarm.
     person_classes : tuple of int
         Classes of tracks that are never abandoned objects themselves (people).
+    color : bool
+        Model colour; by default grey levels, three times cheaper (a left object
+        rarely matches the ground in brightness as well as in hue).
     """
 
     seconds: float = 10.0
@@ -88,6 +91,7 @@ class AbandonedConfig:
     owner_s: float = 3.0
     match_iou: float = 0.4
     person_classes: tuple[int, ...] = ()
+    color: bool = False
 
     def __post_init__(self) -> None:
         checks = [
@@ -154,8 +158,12 @@ class AbandonedObjects:
     def __init__(self, config: AbandonedConfig | None = None) -> None:
         self.config = config or AbandonedConfig()
         c = self.config
-        self.long = RunningGaussian(alpha=c.long_rate, foreground_rate=0.05, warmup=25)
-        self.short = RunningGaussian(alpha=c.short_rate, foreground_rate=1.0, warmup=25)
+        # no median filter on the masks: the evidence integrates over seconds, and the
+        # regions are cleaned by a closing (~0.8 ms per model at 320x240 in grey levels)
+        self.long = RunningGaussian(alpha=c.long_rate, foreground_rate=0.05, warmup=25,
+                                    median_size=0)
+        self.short = RunningGaussian(alpha=c.short_rate, foreground_rate=1.0, warmup=25,
+                                     median_size=0)
         self.evidence: np.ndarray | None = None
         self._alarms: list[_Alarm] = []
         self._next_id = 1
@@ -171,6 +179,8 @@ class AbandonedObjects:
         if self._size is None:
             self._scale = min(1.0, self.config.width / w)
             self._size = (max(1, round(w * self._scale)), max(1, round(h * self._scale)))
+        if not self.config.color and image.ndim == 3:
+            image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
         if self._scale == 1.0:
             return image
         return cv2.resize(image, self._size, interpolation=cv2.INTER_AREA)
@@ -277,6 +287,7 @@ class AbandonedObjects:
         """Connected static regions in frame pixels, within the size limits."""
         c = self.config
         mask = static.astype(np.uint8)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         h, w = shape[:2]

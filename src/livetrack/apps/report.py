@@ -125,8 +125,8 @@ def _heatmap(camera: str, base: Path | None, events: list[Any], path: Path) -> P
     else:
         h, w = (int(points[:, 1].max()) + 1, int(points[:, 0].max()) + 1) if len(points) else (1, 1)
     if grid is not None and grid.sum() > 0:
-        ax.imshow(np.ma.masked_equal(grid, 0), extent=(0, w, h, 0), cmap="inferno", alpha=0.55,
-                  interpolation="nearest")
+        ax.imshow(np.ma.masked_equal(grid, 0), extent=(0, w, h, 0), cmap="plasma", alpha=0.6,
+                  interpolation="nearest", vmin=0, vmax=max(1.0, float(grid.max())))
         what = "occupancy (track-cells per time bucket)"
     else:
         ax.scatter(points[:, 0], points[:, 1], s=6, c="#ff5a00")

@@ -150,14 +150,13 @@ def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
         out.analytics.append(out.heatmap)
     snap = _tables(camera, "snapshots")
     snap_opts = dict(snap[0][0]) if snap else {}
+    bad = sorted(set(snap_opts) - {"enabled", "margin", "quality"})
+    if bad:
+        raise ConfigError(f"{file}: {snap[0][1]}.{bad[0]} is not a known key; valid: "
+                          "enabled, margin, quality")
     if folder is not None and snap_opts.pop("enabled", True):
         from livetrack.analytics.snapshots import Snapshots
 
-        allowed = {"margin", "quality"}
-        bad = sorted(set(snap_opts) - allowed)
-        if bad:
-            raise ConfigError(f"{file}: {snap[0][1]}.{bad[0]} is not a known key; valid: "
-                              "enabled, margin, quality")
         out.analytics.append(Snapshots(folder, **snap_opts))
     out.zones, out.lines = zones, lines
     out.annotators = [GeometryAnnotator(zones, lines)] if zones or lines else []

@@ -77,7 +77,8 @@ def _detect_size_option(p: argparse.ArgumentParser, what: str = "the detector") 
 def add_demo_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack demo``."""
     p.add_argument("--out", default="livetrack_demo", help="output folder (default: ./livetrack_demo)")
-    p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
+    p.add_argument("--method", default=None,
+                   help=_model_help() + "; default: the example deployment file's")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

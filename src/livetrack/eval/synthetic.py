@@ -73,26 +73,40 @@ class TruthScore:
     the track id matched to the same truth object between two of its matches.
     Truth objects that are fully hidden have no truth box, so they count neither
     as matched nor as missed.
+
+    Parameters
+    ----------
+    warmup : int
+        Frames before this index are not scored.
+    objects : iterable of int, optional
+        Score only these truth ids (e.g. the moving actors of a scripted scene,
+        not a parcel that is part of the background from the first frame).
     """
 
-    def __init__(self, warmup: int) -> None:
+    def __init__(self, warmup: int, objects: Iterable[int] | None = None) -> None:
         self.warmup = warmup
+        self.objects = None if objects is None else np.array(sorted(objects), np.int64)
         self.truth_boxes = 0
         self.matches: dict[int, list[tuple[int, int]]] = {}
         self.events: list[Event] = []
 
     def add(self, index: int, truth: object, tracks: list[Track], events: list[Event]) -> None:
         self.events.extend(events)
-        if index < self.warmup or not len(truth.ids):
+        ids, boxes = truth.ids, truth.boxes
+        if self.objects is not None:
+            keep = np.isin(ids, self.objects)
+            ids, boxes = ids[keep], boxes[keep]
+        if index < self.warmup or not len(ids):
             return
-        self.truth_boxes += len(truth.ids)
-        if not tracks:
+        self.truth_boxes += len(ids)
+        if not len(tracks):
             return
-        iou = iou_matrix(np.array([t.xyxy for t in tracks], np.float64), truth.boxes.astype(np.float64))
+        track_ids = [t.id for t in tracks]
+        iou = iou_matrix(np.array([t.xyxy for t in tracks], np.float64), boxes.astype(np.float64))
         rows, cols = linear_sum_assignment(-iou)
         for r, c in zip(rows, cols, strict=True):
             if iou[r, c] >= 0.5:
-                self.matches.setdefault(int(truth.ids[c]), []).append((index, tracks[r].id))
+                self.matches.setdefault(int(ids[c]), []).append((index, track_ids[r]))
 
     @property
     def coverage(self) -> float:

@@ -13,7 +13,7 @@ The file (see the example shipped as ``livetrack/data/site_example.toml``)::
 
     [[camera]]
     id = "street"                    # names the camera in events and the store
-    source = "synth:scenario=street,n_frames=500"
+    source = "synth:scenario=street,n_frames=500"   # a relative path is relative to this file
     detect_size = 180                # working resolution (WxH or a height), optional
     fps = 25                         # for sources that do not say, optional
 
@@ -252,12 +252,20 @@ _CAMERA_KEYS = ("id", "source", "detect_size", "fps", "detector", "tracker",
                 *ANALYTICS_SECTIONS)
 
 
+def _resolve_source(source: str | int, config_file: str) -> str | int:
+    """A relative file, folder or glob is relative to the deployment file's folder."""
+    if (not isinstance(source, str) or config_file.startswith("<") or source.startswith("synth")
+            or "://" in source or source.strip().isdigit() or Path(source).is_absolute()):
+        return source
+    return str(Path(config_file).resolve().parent / source)
+
+
 def _camera(t: _Table, index: int) -> CameraConfig:
     t.check_keys(_CAMERA_KEYS)
     cid = t.get("id", str, default=f"camera{index}")
     if not cid or any(ch in cid for ch in "/\\\0") or cid in (".", ".."):
         raise t.error("id", f"{cid!r} must be a non-empty name without slashes")
-    source = t.get("source", (str, int), required=True)
+    source = _resolve_source(t.get("source", (str, int), required=True), t.source)
     detect_size = t.get("detect_size", (str, int), default=None)
     if detect_size is not None:
         from livetrack.detect.scaled import parse_detect_size

@@ -13,6 +13,7 @@ milliseconds per frame of each step and of all of them, median of several runs o
 the numpy one.
 
     python benchmarks/bench_analytics.py [--frames 2000] [--repeats 5] [--backend both]
+                                         [--write-readme]
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ from livetrack.types import (
 )
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from readme_tables import cpu_name  # noqa: E402
+from readme_tables import cpu_name, write_readme_section  # noqa: E402
 
 W, H = 1280, 720
 FPS = 25.0
@@ -180,33 +181,43 @@ def main() -> int:
         choices=["both", "numba", "numpy"],
         help="the steps' backend (default: both, numba first)",
     )
+    ap.add_argument("--write-readme", action="store_true",
+                    help="write the table between the analytics-table markers of README.md")
     args = ap.parse_args()
     frames = scene(args.frames)
+    tables = {}
     for backend in ("numba", "numpy") if args.backend == "both" else (args.backend,):
         with one_core():
             run_once(frames[:100], backend)  # warm up (imports, compilation, allocations)
             runs = [run_once(frames, backend) for _ in range(max(1, args.repeats))]
-        report(runs, args.frames, backend)
+        tables[backend] = summarise(runs, args.frames)
+    names = list(next(iter(tables.values()))[0])
+    events = next(iter(tables.values()))[2]
+    text = [
+        f"{N_TRACKS} scripted tracks, 10 zones, 10 lines, stationary and speed (two zone limits) "
+        f"and the heatmap, {W}x{H}: ms per frame, median of {args.repeats} runs of "
+        f"{args.frames} frames, one core of {cpu_name()}, numpy {np.__version__}; {events} "
+        "events per run. Regenerate: `python benchmarks/bench_analytics.py --write-readme`.",
+        "",
+        "| step | " + " | ".join(f"{b} (ms)" for b in tables) + " |",
+        "|---|" + "---:|" * len(tables),
+    ]
+    for n in names:
+        text.append(f"| {n} | " + " | ".join(f"{t[0][n]:.3f}" for t in tables.values()) + " |")
+    text.append("| **total** | " + " | ".join(f"**{t[1]:.3f}**" for t in tables.values()) + " |")
+    print("\n".join(text))
+    if args.write_readme:
+        write_readme_section("analytics-table", "\n".join(text))
     return 0
 
 
-def report(runs: list[tuple[dict[str, float], int]], n_frames: int, backend: str) -> None:
-    """Print the table of one backend."""
+def summarise(runs: list[tuple[dict[str, float], int]],
+              n_frames: int) -> tuple[dict[str, float], float, int]:
+    """Median ms per frame of each step, of all of them, and the events of a run."""
     names = list(runs[0][0])
     per_step = {n: statistics.median(1e3 * r[0][n] / n_frames for r in runs) for n in names}
     total = statistics.median(1e3 * sum(r[0].values()) / n_frames for r in runs)
-    print(
-        f"analytics steps ({backend} backend), {N_TRACKS} tracks, 10 zones, 10 lines, "
-        f"{W}x{H}: ms per frame, median of {len(runs)} runs of {n_frames} frames, one core of "
-        f"{cpu_name()}, numpy {np.__version__}; {runs[0][1]} events per run"
-    )
-    print()
-    print("| step | ms / frame |")
-    print("|---|---:|")
-    for n in names:
-        print(f"| {n} | {per_step[n]:.4f} |")
-    print(f"| **total** | **{total:.4f}** |")
-    print()
+    return per_step, total, runs[0][1]
 
 
 if __name__ == "__main__":

@@ -20,20 +20,21 @@ def test_homography_maps_the_calibration_points():
 
 def test_speeds_are_the_scripted_ones():
     assert STREET.speed_kmh(NAMES["car_a"], 50) == pytest.approx(36.0)
-    assert STREET.speed_kmh(NAMES["car_b"], 160) == pytest.approx(54.0)
-    assert STREET.speed_kmh(NAMES["waiter"], 150) == 0.0  # standing in the zone
+    assert STREET.speed_kmh(NAMES["car_b"], 50) == pytest.approx(54.0)
+    assert STREET.speed_kmh(NAMES["waiter"], 250) == 0.0  # standing in the zone
     assert STREET.speed_kmh(NAMES["car_a"], 10) is None  # not there yet
 
 
 def test_crossings_zones_stops_drops():
     gate = line_crossings(STREET, *STREET.lines["gate"])
-    assert [(c.actor, c.direction) for c in gate] == [
-        (NAMES["car_a"], "a_to_b"), (NAMES["car_b"], "b_to_a"), (NAMES["dropper"], "b_to_a")]
+    assert [(c.actor, c.frame, c.direction) for c in gate] == [
+        (NAMES["car_b"], 54, "b_to_a"), (NAMES["car_a"], 81, "a_to_b"),
+        (NAMES["dropper"], 286, "b_to_a")]
     assert line_crossings(STREET, *STREET.lines["crossing"]) == [
         Crossing(NAMES["walker"], 145, "a_to_b")]
     waits = [v for v in zone_visits(STREET, STREET.zones["wait"]) if v.actor == NAMES["waiter"]]
-    assert waits == [Visit(NAMES["waiter"], 84, 260)]
-    assert STREET.still(NAMES["waiter"]) == [(110, 235)]
+    assert waits == [Visit(NAMES["waiter"], 178, 350)]
+    assert STREET.still(NAMES["waiter"]) == [(200, 325)]
     assert STREET.left_behind() == [(NAMES["bag"], NAMES["dropper"], 260)]
     assert STREET.removed() == [(NAMES["parcel"], 201)]
 
@@ -46,13 +47,13 @@ def test_a_crossing_beyond_the_segment_end_does_not_count():
 
 def test_the_scene_renders_the_actors_where_the_script_puts_them():
     scene = SyntheticScene(scenario="street", n_frames=500, seed=0)
-    _, truth = scene.render(150)
+    _, truth = scene.render(250)
     k = NAMES["waiter"]
-    ground = STREET.ground_path(k, 151)[150]
+    ground = STREET.ground_path(k, 251)[250]
     box = truth.boxes[truth.ids == k][0]
     assert abs(0.5 * (box[0] + box[2]) - ground[0]) <= 1 and abs(box[3] - ground[1]) <= 1.5
-    scaled = SyntheticScene(scenario="street", n_frames=200, width=640, height=480)
-    _, big = scaled.render(150)
+    scaled = SyntheticScene(scenario="street", n_frames=300, width=640, height=480)
+    _, big = scaled.render(250)
     assert np.allclose(big.boxes[big.ids == k][0], 2 * box, atol=3)
 
 

@@ -43,6 +43,9 @@ def _camera(extra: str):
      r"zone 'nowhere' is not a zone of this camera"),
     ('[camera.abandoned]\nseconds = -1\n', r"camera\[0\]\.abandoned: abandoned objects: seconds"),
     ('[camera.snapshots]\nsize = 3\n', r"snapshots\.size is not a known key"),
+    ('[[camera.zone]]\nname = "z"\npolygon = [[0, 0], [10, 0], [0, 10]]\n'
+     '[[camera.zone]]\nname = "z"\npolygon = [[0, 0], [20, 0], [0, 20]]\n',
+     r"site.toml: camera\[0\]: .*'z' is used twice"),
 ])
 def test_bad_analytics_tables_are_one_line_naming_file_and_key(extra, match):
     with pytest.raises(ConfigError, match=match) as info:

@@ -111,13 +111,14 @@ def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
             t["loiter_s"] = _int_keys(t["loiter_s"])
         zones.append(build_dataclass(Zone, t, where, file))
     names = [z.name for z in zones]
-    if len(set(names)) != len(names):
-        raise ConfigError(f"{file}: {camera.where}: two zones share a name in {names}")
     lines = [build_dataclass(Line, t, where, file) for t, where in _tables(camera, "line")]
-    if zones:
-        out.analytics.append(ZoneAnalytics(zones))
-    if lines:
-        out.analytics.append(LineAnalytics(lines))
+    try:
+        if zones:
+            out.analytics.append(ZoneAnalytics(zones))
+        if lines:
+            out.analytics.append(LineAnalytics(lines))
+    except ConfigError as exc:  # e.g. two zones with one name
+        raise ConfigError(f"{file}: {camera.where}: {exc}") from None
     for t, where in _tables(camera, "stationary"):
         out.analytics.append(StationaryAnalytics(build_dataclass(StationaryConfig, t, where, file)))
     cal = _tables(camera, "calibration")

@@ -102,6 +102,49 @@ class _FunctionStep:
         return list(self.fn(result) or ())
 
 
+def _check_detector(detector: Any) -> None:
+    if detector is not None and not callable(getattr(detector, "detect", None)):
+        raise ConfigError(
+            f"Pipeline: detector {type(detector).__name__} has no detect(image) method; "
+            "pass e.g. livetrack.MotionDetector() or None"
+        )
+
+
+def _check_tracker(tracker: Any) -> None:
+    if tracker is not None and not callable(getattr(tracker, "update", None)):
+        raise ConfigError(
+            f"Pipeline: tracker {type(tracker).__name__} has no update(detections, image) "
+            "method; pass e.g. livetrack.MultiTracker() or None"
+        )
+
+
+def _analytics_steps(analytics: Iterable[Any]) -> tuple[AnalyticsStep, ...]:
+    steps: list[Any] = []
+    for a in analytics:
+        if callable(getattr(a, "update", None)):
+            steps.append(a)
+        elif callable(a):
+            steps.append(_FunctionStep(a))
+        else:
+            raise ConfigError(
+                f"Pipeline: analytics step {a!r} has no update(result) method and is not "
+                "callable; pass an object with update(result) -> events"
+            )
+    return tuple(steps)
+
+
+def _scaled(detector: Any, detect_size: tuple[int, int] | int | None) -> Any:
+    if detect_size is None or detector is None:
+        return detector
+    from livetrack.detect.scaled import ScaledDetector
+
+    return ScaledDetector(detector, detect_size)
+
+
+#: "leave this stage as it is" for :meth:`Pipeline.reconfigure`
+KEEP: Any = object()
+
+
 # --------------------------------------------------------------------------- results
 
 
@@ -302,42 +345,22 @@ class Pipeline:
         detect_size: tuple[int, int] | int | None = None,
         camera: str = "",
     ) -> None:
-        if detector is not None and not callable(getattr(detector, "detect", None)):
-            raise ConfigError(
-                f"Pipeline: detector {type(detector).__name__} has no detect(image) method; "
-                "pass e.g. livetrack.MotionDetector() or None"
-            )
-        if tracker is not None and not callable(getattr(tracker, "update", None)):
-            raise ConfigError(
-                f"Pipeline: tracker {type(tracker).__name__} has no update(detections, image) "
-                "method; pass e.g. livetrack.MultiTracker() or None"
-            )
-        steps = []
-        for a in analytics:
-            if callable(getattr(a, "update", None)):
-                steps.append(a)
-            elif callable(a):
-                steps.append(_FunctionStep(a))
-            else:
-                raise ConfigError(
-                    f"Pipeline: analytics step {a!r} has no update(result) method and is not "
-                    "callable; pass an object with update(result) -> events"
-                )
+        _check_detector(detector)
+        _check_tracker(tracker)
+        steps = _analytics_steps(analytics)
         for s in sinks:
             if not (callable(getattr(s, "write", None)) and callable(getattr(s, "close", None))):
                 raise ConfigError(
                     f"Pipeline: sink {type(s).__name__} needs write(result) and close()"
                 )
-        if detect_size is not None and detector is not None:
-            from livetrack.detect.scaled import ScaledDetector
-
-            detector = ScaledDetector(detector, detect_size)
+        self._base_detector = detector
+        self.detect_size = detect_size
+        detector = _scaled(detector, detect_size)
         self.source = source
         self.detector = detector
         self.tracker = tracker
-        self.analytics = tuple(steps)
+        self.analytics = steps
         self.sinks = tuple(sinks)
-        self.detect_size = detect_size
         self.camera = str(camera)
         self.timings: dict[str, StageTiming] = {name: StageTiming() for name in (*STAGES, "total")}
         self.stats = RunStats()
@@ -376,6 +399,78 @@ class Pipeline:
         every sink is closed as at the end of the stream.
         """
         self._stop.set()
+
+    def reconfigure(
+        self,
+        *,
+        detector: Any = KEEP,
+        tracker: Any = KEEP,
+        analytics: Any = KEEP,
+        detect_size: Any = KEEP,
+        reason: str = "reconfigured",
+    ) -> list[Event]:
+        """Swap stages of a running pipeline between two frames.
+
+        Call it from the thread that runs the pipeline (the dashboard does,
+        between the frames its loop takes from :meth:`frames`); the next frame
+        goes through the new stages.  Stages left at :data:`KEEP` stay.
+
+        Parameters
+        ----------
+        detector : Detector or None
+            The new detector (wrapped for the working resolution as in the
+            constructor).
+        tracker : Tracker or None
+            The new tracker.  Every track of the old one ends: ``track_ended``
+            with ``data["reason"] = reason``.
+        analytics : sequence of analytics steps
+            The new steps.  Steps that were running and are not in the new list
+            (compared by identity) are finished: their ``finish`` events are
+            emitted.  Pass the same objects to keep their state.
+        detect_size : (int, int), int or None
+            A new working resolution for the (new or current) detector.
+        reason : str
+            The ``reason`` of the ``track_ended`` events of a tracker swap.
+
+        Returns
+        -------
+        list of Event
+            The events the swap caused (also counted and given to the sinks
+            that take ``write_events``).
+
+        Raises
+        ------
+        ConfigError
+            When a new stage lacks the method it needs (nothing is changed).
+        """
+        if self._closed:
+            raise ConfigError("Pipeline.reconfigure: the pipeline is closed; build a new Pipeline")
+        base = self._base_detector if detector is KEEP else detector
+        size = self.detect_size if detect_size is KEEP else detect_size
+        _check_detector(base)
+        if tracker is not KEEP:
+            _check_tracker(tracker)
+        steps = self.analytics if analytics is KEEP else _analytics_steps(analytics)
+        scaled = self.detector if detector is KEEP and detect_size is KEEP else _scaled(base, size)
+        events: list[Event] = []
+        if tracker is not KEEP:
+            events.extend(self._lifecycle.finish(self._last_frame, reason))
+            self.tracker = tracker
+        kept = {id(s) for s in steps}
+        for step in self.analytics:
+            finish = getattr(step, "finish", None)
+            if id(step) not in kept and callable(finish):
+                events.extend(finish(self._last_frame) or ())
+        self._base_detector, self.detect_size, self.detector = base, size, scaled
+        self.analytics = steps
+        if self.camera:
+            events = self._stamp(events)
+        self.stats.count(events)
+        if events:
+            for sink in self.sinks:
+                if has_end_events(sink):
+                    sink.write_events(events)  # type: ignore[attr-defined]
+        return events
 
     @property
     def stopping(self) -> bool:
@@ -592,6 +687,7 @@ class Pipeline:
 
 
 __all__ = [
+    "KEEP",
     "STAGES",
     "TRACK_ENDED",
     "TRACK_LOST",

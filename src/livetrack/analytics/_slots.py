@@ -214,3 +214,14 @@ def rows_in(tracks: Any, codes: tuple[int, ...]) -> tuple[list[int], np.ndarray 
                 got = ([ids[i] for i in rows.tolist()], rows)
         cache[1][codes] = got
     return got
+
+
+def merge_extras(extras: dict[str, Any], key: str, state: dict[str, Any]) -> None:
+    """Put ``state`` under ``extras[key]``, beside what another step of the same kind put there.
+
+    A camera may run one step per zone (or line), as the dashboard does so that
+    editing one shape keeps the others' state; their per-frame states share one
+    ``extras["zones"]`` mapping.  A single step's dict is stored as it is (no copy).
+    """
+    before = extras.get(key)
+    extras[key] = state if not before else {**before, **state}

@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list, rows_in
+from livetrack.analytics._slots import SlotState, box_list, merge_extras, rows_in
 from livetrack.analytics.geometry import (
     ANCHORS,
     AnchorSet,
@@ -301,7 +301,7 @@ class LineAnalytics:
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self.state.release(e.track_id)
-        result.extras["lines"] = self._current()
+        merge_extras(result.extras, "lines", self._current())
         return events
 
     def _step(

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from livetrack.analytics._slots import SlotState, box_list, rows_in
+from livetrack.analytics._slots import SlotState, box_list, merge_extras, rows_in
 from livetrack.analytics.geometry import (
     ANCHORS,
     AnchorSet,
@@ -341,7 +341,7 @@ class ZoneAnalytics:
         for e in result.events:
             if e.kind == TRACK_ENDED:
                 self._close(e.track_id, frame, "track_ended", events)
-        result.extras["zones"] = self._current()
+        merge_extras(result.extras, "zones", self._current())
         return events
 
     def _step(

@@ -11,6 +11,7 @@ lines with their counts).  This module implements no paper.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -73,14 +74,25 @@ class CameraStages:
     """What :func:`build_stages` made of a camera."""
 
     analytics: list[Any] = field(default_factory=list)
+    #: one key per analytics step: its section and table, so that a rebuild after an edit
+    #: can keep the steps (and their state) whose table did not change
+    keys: list[str] = field(default_factory=list)
     annotators: list[Any] = field(default_factory=list)
     heatmap: Any = None
     zones: list[Any] = field(default_factory=list)
     lines: list[Any] = field(default_factory=list)
 
 
-def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
+def _key(section: str, table: Any) -> str:
+    return section + ":" + json.dumps(table, sort_keys=True, default=str)
+
+
+def build_stages(camera: CameraConfig, folder: Path | None, *, split: bool = False
+                 ) -> CameraStages:
     """The analytics steps and drawing layers of ``camera`` (``folder``: its outputs).
+
+    With ``split`` every zone and every line is a step of its own (the
+    dashboard edits one shape at a time and keeps the state of the others).
 
     Raises
     ------
@@ -105,25 +117,44 @@ def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
 
     out = CameraStages()
     file = camera.file or "<config>"
-    zones = []
+
+    def add(step: Any, section: str, table: Any) -> None:
+        out.analytics.append(step)
+        out.keys.append(_key(section, table))
+
+    zones, zone_keys = [], []
     for t, where in _tables(camera, "zone"):
+        zone_keys.append(dict(t))
         if "loiter_s" in t:
             t["loiter_s"] = _int_keys(t["loiter_s"])
         zones.append(build_dataclass(Zone, t, where, file))
     names = [z.name for z in zones]
-    lines = [build_dataclass(Line, t, where, file) for t, where in _tables(camera, "line")]
+    line_tables = _tables(camera, "line")
+    lines = [build_dataclass(Line, t, where, file) for t, where in line_tables]
     try:
         if zones:
-            out.analytics.append(ZoneAnalytics(zones))
+            ZoneAnalytics(zones)  # one error for the whole set (e.g. two zones with one name)
         if lines:
-            out.analytics.append(LineAnalytics(lines))
-    except ConfigError as exc:  # e.g. two zones with one name
+            LineAnalytics(lines)
+    except ConfigError as exc:
         raise ConfigError(f"{file}: {camera.where}: {exc}") from None
+    if split:
+        for z, t in zip(zones, zone_keys, strict=True):
+            add(ZoneAnalytics([z]), "zone", t)
+        for ln, (t, _) in zip(lines, line_tables, strict=True):
+            add(LineAnalytics([ln]), "line", t)
+    else:
+        if zones:
+            add(ZoneAnalytics(zones), "zones", zone_keys)
+        if lines:
+            add(LineAnalytics(lines), "lines", [t for t, _ in line_tables])
     for t, where in _tables(camera, "stationary"):
-        out.analytics.append(StationaryAnalytics(build_dataclass(StationaryConfig, t, where, file)))
+        add(StationaryAnalytics(build_dataclass(StationaryConfig, t, where, file)), "stationary", t)
     cal = _tables(camera, "calibration")
     if cal:
         t, where = cal[0]
+        cal_key = _key("calibration", t) + _key("zones", names)
+        t = dict(t)
         speed_opts = dict(t.pop("speed", {}) or {})
         calibration = build_dataclass(Calibration, t, where, file,
                                       extra={"name": camera.id} if "name" not in t else None)
@@ -137,18 +168,21 @@ def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
                 raise ConfigError(f"{file}: {where}.speed.limits: zone {lim.zone!r} is not a "
                                   f"zone of this camera ({', '.join(names) or 'none'})")
         out.analytics.append(SpeedAnalytics(cfg))
-        out.analytics.append(SpeedOnEvents())
+        out.keys.append(cal_key)
+        add(SpeedOnEvents(), "speed_on_events", None)
     for t, where in _tables(camera, "abandoned"):
+        key = dict(t)
         if "person_classes" in t:
             t["person_classes"] = tuple(t["person_classes"])
-        out.analytics.append(AbandonedObjects(build_dataclass(AbandonedConfig, t, where, file)))
+        add(AbandonedObjects(build_dataclass(AbandonedConfig, t, where, file)), "abandoned", key)
     heat = _tables(camera, "heatmap")
     if heat or zones or lines:
         t, where = heat[0] if heat else ({}, f"{camera.where}.heatmap")
+        key = dict(t)
         if "grid" in t:
             t["grid"] = tuple(t["grid"])
         out.heatmap = HeatmapAnalytics(build_dataclass(HeatmapConfig, t, where, file))
-        out.analytics.append(out.heatmap)
+        add(out.heatmap, "heatmap", key)
     snap = _tables(camera, "snapshots")
     snap_opts = dict(snap[0][0]) if snap else {}
     bad = sorted(set(snap_opts) - {"enabled", "margin", "quality"})
@@ -158,7 +192,7 @@ def build_stages(camera: CameraConfig, folder: Path | None) -> CameraStages:
     if folder is not None and snap_opts.pop("enabled", True):
         from livetrack.analytics.snapshots import Snapshots
 
-        out.analytics.append(Snapshots(folder, **snap_opts))
+        add(Snapshots(folder, **snap_opts), "snapshots", snap_opts)
     out.zones, out.lines = zones, lines
     out.annotators = [GeometryAnnotator(zones, lines)] if zones or lines else []
     return out

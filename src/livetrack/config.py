@@ -62,8 +62,10 @@ __all__ = [
     "TrackerConfig",
     "build_dataclass",
     "example_config_path",
+    "dump_config",
     "load_config",
     "parse_config",
+    "save_config",
 ]
 
 
@@ -246,6 +248,8 @@ class Deployment:
 ANALYTICS_SECTIONS: dict[str, bool] = {
     "zone": True, "line": True, "calibration": False, "stationary": False,
     "abandoned": False, "heatmap": False, "snapshots": False,
+    # the face-liveness monitor instead of motion detection (the dashboard's liveness mode)
+    "liveness": False,
 }
 # calibration takes a [camera.calibration.speed] table of SpeedConfig options (and limits)
 _CAMERA_KEYS = ("id", "source", "detect_size", "fps", "detector", "tracker",
@@ -347,3 +351,71 @@ def load_config(path: str | Path) -> Deployment:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML ({exc}); fix that line") from None
     return parse_config(data, str(p))
+
+
+# --------------------------------------------------------------------------- writing back
+
+
+def _plain(value: Any) -> Any:
+    """Tuples to lists, recursively (TOML arrays), and drop ``None`` values of tables."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items() if v is not None and k != "__where__"}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _camera_table(c: CameraConfig) -> dict[str, Any]:
+    t: dict[str, Any] = {"id": c.id, "source": c.source}
+    if c.detect_size is not None:
+        t["detect_size"] = (c.detect_size if isinstance(c.detect_size, int)
+                            else f"{c.detect_size[0]}x{c.detect_size[1]}")
+    if c.fps is not None:
+        t["fps"] = c.fps
+    d = c.detector
+    t["detector"] = {"method": d.method, "params": dict(d.params)}
+    for key in ("shadows", "illumination", "scene_cut"):
+        if getattr(d, key):
+            t["detector"][key] = True
+    if d.blobs:
+        t["detector"]["blobs"] = dict(d.blobs)
+    t["tracker"] = {"name": c.tracker.name, "params": dict(c.tracker.params)}
+    for key, many in ANALYTICS_SECTIONS.items():
+        tables = c.analytics.get(key)
+        if tables:
+            t[key] = [dict(x) for x in tables] if many else dict(tables[0])
+    return _plain(t)
+
+
+def dump_config(deployment: Deployment) -> dict[str, Any]:
+    """The TOML document of ``deployment`` (what :func:`parse_config` reads back).
+
+    Examples
+    --------
+    >>> d = parse_config({"camera": [{"id": "a", "source": "synth", "zone": [
+    ...     {"name": "z", "polygon": [[0, 0], [9, 0], [9, 9]]}]}]})
+    >>> parse_config(dump_config(d)).cameras == d.cameras
+    True
+    """
+    return {"output": {"folder": deployment.output.folder, "db": deployment.output.db},
+            "camera": [_camera_table(c) for c in deployment.cameras]}
+
+
+def save_config(deployment: Deployment, path: str | Path) -> Path:
+    """Write ``deployment`` to ``path`` as TOML, atomically (comments are not kept).
+
+    Raises
+    ------
+    OutputError
+        The file cannot be written.
+    """
+    import tomli_w
+
+    from livetrack.io.files import atomic_write_text
+
+    text = ("# livetrack deployment file, written by the dashboard "
+            "(livetrack serve); see livetrack/data/site_example.toml for every key\n\n"
+            + tomli_w.dumps(dump_config(deployment)))
+    out = Path(path)
+    atomic_write_text(out, text, "deployment file")
+    return out

@@ -186,7 +186,7 @@ class EventStore(Closeable):
                phase: str | None = None, zone: str | None = None, line: str | None = None,
                class_id: int | None = None, track_id: int | None = None,
                since: float | None = None, until: float | None = None,
-               limit: int | None = None) -> list[StoredEvent]:
+               limit: int | None = None, newest_first: bool = False) -> list[StoredEvent]:
         """Stored events, oldest first, that match every filter given.
 
         Parameters
@@ -198,16 +198,21 @@ class EventStore(Closeable):
         since, until : float, optional
             Keep events with ``since <= time < until`` (UTC epoch seconds).
         limit : int, optional
-            At most this many (the oldest).
+            At most this many (the oldest; the newest with ``newest_first``).
+        newest_first : bool
+            Order newest first (the dashboard's timeline).
 
         Returns
         -------
         list of StoredEvent
-            Ordered by time, then insertion.
+            Ordered by time, then insertion (or the reverse).
         """
         stmt = select(events).where(*self._where(camera, kind, phase, zone, line, class_id,
                                                  track_id, since, until))
-        stmt = stmt.order_by(events.c.time, events.c.id)
+        if newest_first:
+            stmt = stmt.order_by(events.c.time.desc(), events.c.id.desc())
+        else:
+            stmt = stmt.order_by(events.c.time, events.c.id)
         if limit is not None:
             stmt = stmt.limit(max(0, int(limit)))
         return [StoredEvent.from_row(r) for r in self._read(stmt, "read events")]
@@ -258,6 +263,18 @@ class EventStore(Closeable):
         """The distinct cameras of the stored events, sorted."""
         stmt = select(events.c.camera).distinct().order_by(events.c.camera)
         return [r.camera for r in self._read(stmt, "read cameras")]
+
+    def last_frame(self, camera: str) -> int | None:
+        """The highest frame index stored for ``camera`` (None when it has no event).
+
+        A live camera's frame numbers start again at 0 when its process restarts;
+        the dashboard continues them from here so that the natural key keeps
+        telling new events from re-stored ones.
+        """
+        stmt = select(func.max(events.c.frame)).where(events.c.camera == camera)
+        rows = self._read(stmt, "read the last frame")
+        value = rows[0][0] if rows else None
+        return None if value is None else int(value)
 
     def meta(self) -> dict[str, str]:
         """The ``meta`` table: ``schema_version``, ``created_at``, ``livetrack_version``, ..."""

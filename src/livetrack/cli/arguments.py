@@ -135,6 +135,35 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_serve_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack serve``."""
+    p.add_argument("sources", nargs="*", metavar="SOURCE",
+                   help="video file, image folder, camera index, rtsp/http URL or 'synth:...', "
+                        "one camera each (default: the cameras of --config, else the example "
+                        "deployment: the synthetic street with zones and lines)")
+    p.add_argument("--config", metavar="TOML",
+                   help="deployment file: cameras, their pipelines and analytics; changes made "
+                        "in the browser are saved back to it")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1, this machine only; any other "
+                        "address requires a token)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--token", default=None,
+                   help="the token clients must send (default: none on loopback, a random one "
+                        "printed at start otherwise)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder: snapshots, the event store, the deployment file the "
+                        "browser writes (default: the deployment's output.folder)")
+    p.add_argument("--db", metavar="URL",
+                   help="event store: SQLite file or postgresql://... (default: the "
+                        "deployment's output.db)")
+    p.add_argument("--no-db", action="store_true", help="keep no event store")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="playback speed of files and synthetic scenes (1 = real time, 0 = as "
+                        "fast as possible; live sources are never paced)")
+    _detect_size_option(p)
+
+
 def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack track-detections``."""
     p.add_argument("det_txt", metavar="DET_TXT", help="MOTChallenge detection file (det.txt)")

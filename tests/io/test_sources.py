@@ -9,10 +9,7 @@ and restarted on the same port.  Every wait has a timeout.
 
 from __future__ import annotations
 
-import http.server
 import os
-import socketserver
-import threading
 import time
 from pathlib import Path
 
@@ -408,88 +405,6 @@ def test_camera_specs(monkeypatch: pytest.MonkeyPatch):
 
 
 # -- live reader against a real MJPEG-over-HTTP stream on 127.0.0.1 ----------------------------
-
-
-class _Handler(http.server.BaseHTTPRequestHandler):
-    timeout = 3.0  # socket timeout: a stuck write cannot block the server's shutdown
-
-    def log_message(self, *args) -> None:  # keep test output quiet
-        pass
-
-    def do_GET(self) -> None:  # noqa: N802
-        srv: _Server = self.server  # type: ignore[assignment]
-        if self.path != "/stream.mjpg":
-            self.send_error(404)
-            return
-        self.send_response(200)
-        self.send_header("Content-Type", "multipart/x-mixed-replace; boundary=frame")
-        self.send_header("Cache-Control", "no-cache")
-        self.end_headers()
-        sent = 0
-        try:
-            while not srv.stopping.is_set():
-                if srv.stall_after is not None and sent >= srv.stall_after:
-                    srv.stopping.wait(0.05)  # connection open, no data
-                    continue
-                part = (
-                    b"--frame\r\nContent-Type: image/jpeg\r\n"
-                    + f"Content-Length: {len(srv.jpeg)}\r\n\r\n".encode()
-                    + srv.jpeg
-                    + b"\r\n"
-                )
-                self.wfile.write(part)
-                self.wfile.flush()
-                sent += 1
-                srv.stopping.wait(srv.period)
-        except OSError:
-            return
-
-
-class _Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
-    daemon_threads = False  # server_close() joins the handler threads
-    block_on_close = True
-    allow_reuse_address = True
-
-
-class MjpegServer:
-    """An MJPEG (multipart/x-mixed-replace) stream on 127.0.0.1 that can be stopped and restarted."""
-
-    def __init__(self, grey: int = 60, fps: float = 50.0, stall_after: int | None = None):
-        self.grey, self.fps, self.stall_after, self.port = grey, fps, stall_after, 0
-        self._srv: _Server | None = None
-
-    @property
-    def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}/stream.mjpg"
-
-    def start(self) -> MjpegServer:
-        srv = _Server(("127.0.0.1", self.port), _Handler)
-        srv.jpeg = cv2.imencode(".jpg", np.full((H, W, 3), self.grey, np.uint8))[1].tobytes()
-        srv.period, srv.stall_after, srv.stopping = 1 / self.fps, self.stall_after, threading.Event()
-        self.port = srv.server_address[1]
-        threading.Thread(target=srv.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True).start()
-        self._srv = srv
-        return self
-
-    def stop(self) -> None:
-        if self._srv is not None:
-            self._srv.stopping.set()
-            self._srv.shutdown()
-            self._srv.server_close()
-            self._srv = None
-
-
-@pytest.fixture
-def mjpeg():
-    servers: list[MjpegServer] = []
-
-    def make(**kw) -> MjpegServer:
-        servers.append(MjpegServer(**kw).start())
-        return servers[-1]
-
-    yield make
-    for s in servers:
-        s.stop()
 
 
 def test_ffmpeg_reads_local_mjpeg_http(mjpeg):

@@ -83,7 +83,7 @@ def build_site(sources: list[str] | None = None, config: str | Path | None = Non
         import dataclasses
 
         cameras = [dataclasses.replace(c, detect_size=size) for c in cameras]
-    output = deployment.output if deployment else OutputConfig(folder=DEFAULT_OUT)
+    output = deployment.output if deployment else OutputConfig(DEFAULT_OUT, "events.sqlite")
     folder = Path(out) if out is not None else Path(output.folder)
     target = None
     if store:

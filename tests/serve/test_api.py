@@ -105,8 +105,9 @@ def test_switching_the_background_model_takes_effect_on_the_running_camera(clien
                                                 "method": "mog2", "params": {}}
     assert r.json()["settings"]["detect_size"] == "120"
     pipe = cam._pipe
-    assert type(pipe._base_detector.model).__name__ == "MOG2" or \
-        "mog2" in repr(pipe._base_detector.model).lower()
+    from livetrack.detect.motion import MotionDetector
+
+    assert type(pipe._base_detector.model) is type(MotionDetector("mog2").model)
     assert pipe.detect_size == 120
     start = cam.frames
     wait_for(lambda: cam.frames > start + 5, what="frames with the new model")

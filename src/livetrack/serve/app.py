@@ -477,6 +477,7 @@ async def _send_loop(ws: Any, client: _Client, site: Site, hub: Hub, encoder: Fr
     last_event: dict[str, int] = {}
     due: dict[str, float] = {}
     status: dict[str, str] = {}
+    versions = {cid: site.cameras[cid].version for cid in client.cameras}
     while not receiver.done():
         now = time.monotonic()
         wait = 0.5
@@ -487,6 +488,9 @@ async def _send_loop(ws: Any, client: _Client, site: Site, hub: Hub, encoder: Fr
                 status[cid] = st
                 await ws.send_text(dumps({"type": "status", "camera": cid, "status": st,
                                           "error": cam.error}))
+            if versions.setdefault(cid, cam.version) != cam.version:
+                versions[cid] = cam.version
+                await ws.send_text(dumps({"type": "camera", "camera": cam.describe()}))
             lf = cam.latest
             if lf is None or lf.seq == last_seq.get(cid):
                 continue

@@ -167,6 +167,8 @@ class LiveCamera:
         self.paused = False
         self.size: tuple[int, int] | None = None
         self.source_fps: float | None = None
+        #: bumped at every change of settings, geometry, mode or pause (viewers re-read describe())
+        self.version = 0
         self._status = "starting"
         self._latest: LiveFrame | None = None
         self._events: deque[tuple[int, str]] = deque(maxlen=EVENT_RING)
@@ -290,7 +292,13 @@ class LiveCamera:
     # ------------------------------------------------------------------ changes (any thread)
 
     def _submit(self, apply: Callable[[Pipeline | None], list[Event]]) -> Future[None]:
-        change = _Change(apply)
+        def applied(pipe: Pipeline | None) -> list[Event]:
+            try:
+                return apply(pipe)
+            finally:
+                self.version += 1
+
+        change = _Change(applied)
         with self._lock:
             self._changes.append(change)
         self._wake.set()
@@ -428,6 +436,7 @@ class LiveCamera:
     def pause(self, paused: bool = True) -> None:
         """Freeze (or continue) the camera's pipeline; the newest frame stays on view."""
         self.paused = bool(paused)
+        self.version += 1
         self._wake.set()
 
     def _check_box(self, box: Any) -> np.ndarray:

@@ -55,7 +55,7 @@ def _site(folder: Path, speed: float):
     return Site([cam], folder, store=None, save_path=folder / "site.toml", speed=speed)
 
 
-def _clients(url: str, n: int, ready, stop) -> None:
+def _clients(url: str, n: int, ready, stop, cpu) -> None:
     """``n`` WebSocket clients that read everything until ``stop`` is set (own process)."""
     import asyncio
 
@@ -74,7 +74,9 @@ def _clients(url: str, n: int, ready, stop) -> None:
         tasks = [asyncio.create_task(one()) for _ in range(n)]
         await asyncio.sleep(1.0)
         ready.set()
+        c0, t0 = time.process_time(), time.monotonic()
         await asyncio.gather(*tasks)
+        cpu.value = (time.process_time() - c0) / (time.monotonic() - t0)
 
     asyncio.run(main())
 
@@ -103,17 +105,19 @@ def measure_clients(seconds: float, runs: int, speed: float) -> dict[int, list[t
             for _ in range(runs):
                 for n in (0, 1, 4):
                     proc = None
+                    cpu = ctx.Value("d", 0.0)
                     if n:
                         ready, stop = ctx.Event(), ctx.Event()
                         proc = ctx.Process(target=_clients, args=(server.url.replace(
-                            "http", "ws"), n, ready, stop))
+                            "http", "ws"), n, ready, stop, cpu))
                         proc.start()
                         ready.wait(60)
                         time.sleep(1.0)
-                    out[n].append(_window(cam, seconds))
+                    fps, server_cpu = _window(cam, seconds)
                     if proc is not None:
                         stop.set()
                         proc.join(30)
+                    out[n].append((fps, server_cpu, cpu.value))
     return out
 
 
@@ -150,13 +154,16 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--write-readme", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--no-browser", action="store_true", help="skip the latency measurement")
     args = ap.parse_args()
-    latency = measure_latency(args.seconds)
+    latency = ({"median_ms": float("nan"), "p90_ms": float("nan"), "frames": 0,
+                "canvas_height": 0} if args.no_browser else measure_latency(args.seconds))
     fps = measure_clients(args.seconds, args.runs, speed=0.0)
     paced = measure_clients(args.seconds, args.runs, speed=1.0)
-    med = {n: statistics.median(f for f, _ in v) for n, v in fps.items()}
-    cpu = {n: statistics.median(c for _, c in v) for n, v in paced.items()}
-    result = {"latency": latency, "fps": med, "cpu": cpu,
+    med = {n: statistics.median(f for f, _, _ in v) for n, v in fps.items()}
+    cpu = {n: statistics.median(c for _, c, _ in v) for n, v in paced.items()}
+    client_cpu = {n: statistics.median(c for _, _, c in v) for n, v in fps.items()}
+    result = {"latency": latency, "fps": med, "cpu": cpu, "client_process_cpu": client_cpu,
               "fps_ratio_4": med[4] / med[0], "cpu_per_client": (cpu[4] - cpu[0]) / 4}
     if args.json:
         print(json.dumps(result, indent=2))
@@ -167,6 +174,8 @@ def main() -> int:
         f"| {med[4]:.1f} (**{med[4] / med[0]:.2f}**) | 4 clients >= 0.90 of none |",
         f"| server CPU, camera at 25 fps (cores) | {cpu[0]:.2f} | {cpu[1]:.2f} | {cpu[4]:.2f} "
         f"| per client: **{(cpu[4] - cpu[0]) / 4:.3f}** cores |",
+        f"| the clients' own process, camera unpaced (cores) | - | {client_cpu[1]:.2f} | "
+        f"{client_cpu[4]:.2f} | (on the same 2 cores) |",
     ]
     text = "\n".join([
         f"One camera of 1280x720 synthetic frames detected at {DETECT_HEIGHT} rows, the app on "

@@ -22,6 +22,7 @@ import contextlib
 import dataclasses
 import json
 import logging
+import math
 import time
 from collections.abc import AsyncIterator
 from importlib import resources
@@ -503,11 +504,17 @@ async def _send_loop(ws: Any, client: _Client, site: Site, hub: Hub, encoder: Fr
             if prev is not None and lf.seq > prev + 1:
                 hub.skipped[cid] = hub.skipped.get(cid, 0) + lf.seq - prev - 1
             last_seq[cid] = lf.seq
-            due[cid] = max(due.get(cid, now) + 1.0 / client.fps, now)
+            # the next send is due at the next tick of a grid shared by every client of this
+            # frame rate (on the monotonic clock): clients of one camera then take the same
+            # newest frame and share its JPEG encoding
+            due[cid] = (math.floor(now * client.fps) + 1) / client.fps
             last_event[cid], events = cam.events_since(last_event[cid])
-            jpeg = await asyncio.to_thread(encoder.frame, cid, lf, client.height)
-            mask = (await asyncio.to_thread(encoder.mask, cid, lf, client.height)
-                    if client.mask else None)
+            jpeg = (encoder.cached(cid, lf, FRAME, client.height)
+                    or await asyncio.to_thread(encoder.frame, cid, lf, client.height))
+            mask = None
+            if client.mask and lf.mask is not None:
+                mask = (encoder.cached(cid, lf, MASK, client.height)
+                        or await asyncio.to_thread(encoder.mask, cid, lf, client.height))
             text = (f'{lf.overlay[:-1]},"sent_ms":{time.time() * 1000.0:.1f},'
                     f'"events":[{",".join(events)}]}}')
             await ws.send_text(text)

@@ -28,12 +28,21 @@ QUALITY = 80
 
 
 def resize_to_height(image: np.ndarray, height: int | None) -> np.ndarray:
-    """``image`` scaled to ``height`` rows keeping its aspect (never enlarged)."""
+    """``image`` scaled to ``height`` rows keeping its aspect (never enlarged).
+
+    Bilinear below a factor of 2 (720 -> 480 rows: 0.75 ms, where area
+    averaging costs 4 ms and looks the same on a screen), area-averaged
+    (:func:`livetrack.detect.scaled.downscale`) from 2 on, against aliasing.
+    """
     h, w = image.shape[:2]
     if not height or height >= h:
         return image
-    width = max(1, round(w * height / h))
-    return cv2.resize(image, (width, int(height)), interpolation=cv2.INTER_AREA)
+    size = (max(1, round(w * height / h)), int(height))
+    if h / height < 2.0:
+        return cv2.resize(image, size, interpolation=cv2.INTER_LINEAR)
+    from livetrack.detect.scaled import downscale
+
+    return downscale(image, size)
 
 
 def encode_jpeg(image: np.ndarray, quality: int = QUALITY) -> bytes:
@@ -83,6 +92,12 @@ class FrameEncoder:
                         old, _ = self._cache.popitem(last=False)
                         self._locks.pop(old, None)
         return hit
+
+    def cached(self, camera_id: str, lf: LiveFrame, kind: int, height: int | None
+               ) -> bytes | None:
+        """The encoding if it was made already (no thread hand-off needed), else None."""
+        with self._lock:
+            return self._cache.get((camera_id, lf.seq, kind, height))
 
     def frame(self, camera_id: str, lf: LiveFrame, height: int | None) -> bytes:
         """The plain frame as JPEG at ``height``."""

@@ -311,6 +311,11 @@ class Pipeline:
     camera : str
         Name of the camera this pipeline watches; stamped on every event that
         has none (for stores shared by several cameras).
+    finish : bool
+        When the source ends, emit the analytics steps' ``finish`` events and a
+        ``track_ended`` for every open track (default).  A segment of a longer
+        video that the next segment continues passes ``False``
+        (:mod:`livetrack.batch`): its tracks did not end.
 
     Attributes
     ----------
@@ -344,6 +349,7 @@ class Pipeline:
         *,
         detect_size: tuple[int, int] | int | None = None,
         camera: str = "",
+        finish: bool = True,
     ) -> None:
         _check_detector(detector)
         _check_tracker(tracker)
@@ -362,6 +368,7 @@ class Pipeline:
         self.analytics = steps
         self.sinks = tuple(sinks)
         self.camera = str(camera)
+        self.finish = bool(finish)
         self.timings: dict[str, StageTiming] = {name: StageTiming() for name in (*STAGES, "total")}
         self.stats = RunStats()
         self._lifecycle = _Lifecycle()
@@ -588,7 +595,8 @@ class Pipeline:
             reason = "stopped" if self.stats.stopped else "end_of_stream"
         finally:
             self.stats.seconds = clock() - start
-            self.close(end_of_stream=reason is not None, reason=reason or "end_of_stream")
+            self.close(end_of_stream=reason is not None and self.finish,
+                       reason=reason or "end_of_stream")
 
     def run(
         self,

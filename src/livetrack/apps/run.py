@@ -205,6 +205,8 @@ def run_track(
     db: str | None = None,
     store: bool = True,
     on_frame: Callable[[FrameResult], None] | None = None,
+    frame_range: tuple[int, int | None] | None = None,
+    finish: bool = True,
 ) -> RunSummary:
     """Detect and track moving objects in ``source``; write the outputs into ``out_dir``.
 
@@ -246,6 +248,13 @@ def run_track(
         Write the events to the store too (besides ``events.jsonl``).
     on_frame : callable, optional
         Called with each :class:`livetrack.types.FrameResult`.
+    frame_range : (int, int or None), optional
+        Run only frames ``start <= index < stop`` of a file, folder or synthetic
+        source (:class:`~livetrack.io.frame_range.FrameRange`); indices in the
+        outputs stay those of the whole source.  ``stop=None``: to the end.
+    finish : bool
+        End the open tracks (``track_ended``) and the analytics' open events when
+        the source ends (default).  ``False`` for a segment that another continues.
 
     Returns
     -------
@@ -307,7 +316,17 @@ def run_track(
     meta = {"source": str(spec), "camera": camera_id, "detector": detector, "tracker": tracker,
             "params": {"detector": det_params, "tracker": trk_params, "blobs": blob_params},
             "detect_size": detect_size, "db": None, "out": str(out)}
-    with open_source(spec, fps=cam.fps if cam else None) as src:
+    opened = open_source(spec, fps=cam.fps if cam else None)
+    if frame_range is not None:
+        from livetrack.io.frame_range import FrameRange
+
+        try:
+            opened = FrameRange(opened, *frame_range)
+        except BaseException:
+            opened.close()
+            raise
+        meta["frame_range"] = list(frame_range)
+    with opened as src:
         sinks: list[Any] = []
         try:
             sinks.append(MotTracksSink(paths["tracks"]))
@@ -332,7 +351,7 @@ def run_track(
                 s.close()
             raise
         pipe = Pipeline(src, det, trk, stages.analytics if stages else (), sinks,
-                        detect_size=detect_size, camera=camera_id)
+                        detect_size=detect_size, camera=camera_id, finish=finish)
         summary = run_job(pipe, summary_path=out / "summary.json", meta=meta, outputs=paths,
                           desc=f"run {detector}+{tracker}", total=frame_total(src, max_frames),
                           max_frames=max_frames, progress=progress, on_frame=on_frame)

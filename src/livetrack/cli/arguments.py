@@ -135,6 +135,41 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_batch_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``livetrack batch``."""
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="video files, folders (searched for videos and image sequences), globs "
+                        "or 'synth:...' scenes; one task per file")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output folder: DIR/<input name>/ per file (the files `livetrack run` "
+                        "writes), DIR/batch.json, DIR/events.sqlite")
+    p.add_argument("--config", metavar="TOML",
+                   help="deployment file: the pipeline, zones, lines and analytics of every file")
+    p.add_argument("--camera", metavar="ID", help="which camera of --config (default: the first)")
+    p.add_argument("--detector", default=None, help=_model_help())
+    p.add_argument("--tracker", default=None, help=_tracker_help())
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="stage parameter, as for `livetrack run` (repeatable)")
+    _detect_size_option(p)
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run on the Ray cluster at HOST:PORT (as `ray start --head` prints it); "
+                        "default: worker processes on this machine")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (local) or tasks at once (Ray); default: every core")
+    p.add_argument("--db", metavar="URL",
+                   help="event store: SQLite file or postgresql://... (default DIR/events.sqlite)")
+    p.add_argument("--no-db", action="store_true", help="do not write the event store")
+    p.add_argument("--segment-frames", type=int, default=9000, metavar="N",
+                   help="cut files longer than 1.5*N frames into segments of about N, run in "
+                        "parallel and stitched (default 9000; 0: never cut)")
+    p.add_argument("--warmup", type=int, default=250, metavar="N",
+                   help="frames each later segment runs before its counted part (default 250)")
+    p.add_argument("--video", action="store_true",
+                   help="also write annotated.mp4 (files that are not cut)")
+    p.add_argument("--force", action="store_true", help="redo files whose outputs are complete")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def add_serve_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack serve``."""
     p.add_argument("sources", nargs="*", metavar="SOURCE",

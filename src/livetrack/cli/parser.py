@@ -71,6 +71,8 @@ COMMANDS: tuple[Command, ...] = (
             a.add_track_detections_arguments, f"{_A}.run:track_detections_command"),
     Command(("track",), "follow one target: a given box or the first confirmed moving object",
             a.add_track_arguments, f"{_A}.track:command"),
+    Command(("batch",), "run the main job on an archive of videos: worker processes or a Ray "
+            "cluster, resumable, one event store", a.add_batch_arguments, f"{_A}.batch:command"),
     Command(("serve",), "the live web dashboard: every camera in the browser with its tracks, "
             "zones and events", a.add_serve_arguments, f"{_A}.serve:command"),
     Command(("events",), "list the events of an event store (SQLite file or PostgreSQL URL)",

@@ -180,6 +180,21 @@ class VideoFileSource(FrameSource):
         self._index += 1
         return frame
 
+    def skip(self, n: int) -> int:
+        """Pass over the next ``n`` frames without converting them; return how many.
+
+        Frame indices and timestamps of later frames stay those of the whole file.
+        """
+        done = 0
+        if self._pending is not None and n > 0:
+            self._pending = None
+            done = 1
+        while done < n and self._cap is not None and self._cap.grab():
+            done += 1
+        self._pass_count += done
+        self._index += done
+        return done
+
     def close(self) -> None:
         """Release the capture."""
         if self._cap is not None:
@@ -289,6 +304,14 @@ class ImageSequenceSource(FrameSource):
         self._index += 1
         return frame
 
+    def skip(self, n: int) -> int:
+        """Pass over the next ``n`` images without reading them; return how many."""
+        done = max(0, min(n, len(self.paths) - self._index)) if not self.loop else max(0, n)
+        if done:
+            self._pending = None
+            self._index += done
+        return done
+
     def close(self) -> None:
         """Stop reading (there is nothing to release)."""
         self._closed = True
@@ -343,6 +366,13 @@ class SyntheticSource(FrameSource):
         frame = Frame(image, self._index, self._index / self.fps)
         self._index += 1
         return frame
+
+    def skip(self, n: int) -> int:
+        """Pass over the next ``n`` frames without rendering them; return how many."""
+        total = self.frame_count or 0
+        done = max(0, n if self.loop else min(n, total - self._index))
+        self._index += done
+        return done
 
     def close(self) -> None:
         """Stop rendering."""

@@ -54,8 +54,11 @@ def camera_id_for(source: str, taken: set[str]) -> str:
 
 def build_site(sources: list[str] | None = None, config: str | Path | None = None, *,
                out: str | Path | None = None, db: str | None = None, store: bool = True,
-               speed: float = 1.0, detect_size: Any = None) -> Any:
+               speed: float = 1.0, detect_size: Any = None, ray: str | None = None) -> Any:
     """The :class:`~livetrack.serve.site.Site` ``livetrack serve`` runs.
+
+    With ``ray`` (a cluster address) every camera runs as a Ray actor on some
+    node of that cluster (:mod:`livetrack.serve.remote`).
 
     Raises
     ------
@@ -90,7 +93,16 @@ def build_site(sources: list[str] | None = None, config: str | Path | None = Non
         target = db if db is not None else output.db_target(folder)
     save_path = Path(config) if config is not None else folder / "site.toml"
     folder.mkdir(parents=True, exist_ok=True)
-    return Site(cameras, folder, store=target, save_path=save_path, output=output, speed=speed)
+    make_camera: Any = None
+    if ray is not None:
+        from livetrack.cluster import connect
+        from livetrack.serve.remote import RemoteCamera
+
+        connect(ray)
+        make_camera = RemoteCamera
+    extra = {"make_camera": make_camera} if make_camera is not None else {}
+    return Site(cameras, folder, store=target, save_path=save_path, output=output, speed=speed,
+                **extra)
 
 
 def command(args: argparse.Namespace) -> int:
@@ -106,7 +118,8 @@ def command(args: argparse.Namespace) -> int:
         token = new_token()
     check_port(args.host, args.port)
     site = build_site(args.sources, args.config, out=args.out, db=args.db,
-                      store=not args.no_db, speed=args.speed, detect_size=args.detect_size)
+                      store=not args.no_db, speed=args.speed, detect_size=args.detect_size,
+                      ray=getattr(args, "ray", None))
     app = create_app(site, token=token)
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     url = f"http://{shown}:{args.port}/" + (f"?token={token}" if token else "")

@@ -152,21 +152,12 @@ class RayExecutor:
                  retries: int = DEFAULT_RETRIES) -> None:
         if workers is not None and workers < 1:
             raise ConfigError(f"--workers {workers}: must be >= 1")
-        try:
-            import ray
-        except ImportError:
-            raise ConfigError("--ray needs Ray: pip install 'livetrack[cluster]'") from None
+        from livetrack.cluster import connect
+
+        ray = connect(address)
         self.ray = ray
         self.address = address
         self.retries = retries
-        try:
-            if not ray.is_initialized():
-                ray.init(address=address, log_to_driver=False, logging_level="ERROR",
-                         configure_logging=False)
-        except (ConnectionError, RuntimeError, ValueError) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise ConfigError(f"--ray {address}: no Ray cluster answers ({first}); start one "
-                              "with `ray start --head` and pass the address it prints") from None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.workers = workers or max(1, cpus)
         self.nodes = [n for n in ray.nodes() if n.get("Alive")]

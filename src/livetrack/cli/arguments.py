@@ -197,6 +197,9 @@ def add_serve_arguments(p: argparse.ArgumentParser) -> None:
                    help="playback speed of files and synthetic scenes (1 = real time, 0 = as "
                         "fast as possible; live sources are never paced)")
     _detect_size_option(p)
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="run each camera as a Ray actor on the cluster at HOST:PORT (as `ray "
+                        "start --head` prints it); use a PostgreSQL --db every node reaches")
 
 
 def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:

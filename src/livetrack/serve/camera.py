@@ -237,6 +237,11 @@ class LiveCamera:
         """The newest published frame (None before the first)."""
         return self._latest
 
+    def overlay_layers(self) -> list[Any]:
+        """The annotators that draw the camera's zones, lines and their counts."""
+        stages = self._stages
+        return list(stages.annotators) if stages is not None else []
+
     def events_since(self, event_seq: int) -> tuple[int, list[str]]:
         """The JSON of the events published after ``event_seq``, and the newest seq."""
         with self._lock:

@@ -136,9 +136,8 @@ def render_overlay_jpeg(camera: LiveCamera, lf: LiveFrame, *, boxes: bool = True
     layers: list[Any] = []
     if motion:
         layers.append(MaskAnnotator())
-    stages = camera._stages
-    if zones and stages is not None:
-        layers.extend(stages.annotators)
+    if zones:
+        layers.extend(camera.overlay_layers())
     if boxes:
         layers.append(DetectionAnnotator())
         layers.append(annotators if annotators is not None else TrackAnnotator(trail_length=0))

@@ -8,8 +8,9 @@ module implements no paper.
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 from livetrack.config import CameraConfig, Deployment, OutputConfig, save_config
 from livetrack.errors import ConfigError
@@ -33,11 +34,15 @@ class Site:
         The ``[output]`` table written back with the cameras.
     speed : float
         Playback speed of files and synthetic scenes (see :class:`LiveCamera`).
+    make_camera : callable
+        ``make_camera(config, folder, store=..., speed=...)`` builds each camera:
+        :class:`LiveCamera` (a thread here, the default) or
+        :class:`~livetrack.serve.remote.RemoteCamera` (a Ray actor on a cluster).
     """
 
     def __init__(self, cameras: Iterable[CameraConfig], folder: str | Path, *,
                  store: str | None, save_path: str | Path, output: OutputConfig | None = None,
-                 speed: float = 1.0) -> None:
+                 speed: float = 1.0, make_camera: Callable[..., Any] = LiveCamera) -> None:
         self.folder = Path(folder)
         self.store = store
         self.save_path = Path(save_path)
@@ -46,7 +51,7 @@ class Site:
         for c in cameras:
             if c.id in self.cameras:
                 raise ConfigError(f"camera id {c.id!r} appears twice; give each camera its own id")
-            self.cameras[c.id] = LiveCamera(c, self.folder / c.id, store=store, speed=speed)
+            self.cameras[c.id] = make_camera(c, self.folder / c.id, store=store, speed=speed)
         if not self.cameras:
             raise ConfigError("no camera to serve; give a SOURCE or a --config with [[camera]]")
         self._save_lock = threading.Lock()

@@ -9,7 +9,7 @@ import { mountSettings } from './settings.js';
 import { mountShapes } from './shapes.js';
 import { cameraById, hooks, layerKeys, liveOf, onCameras, onFrame, patchCamera, saveLayers, updateCamera } from './state.js';
 import { mountTarget } from './target.js';
-import { el, eventPlace, num, setChildren, timeOfDay, debounce } from './util.js';
+import { el, eventPlace, nodeText, num, setChildren, timeOfDay, debounce } from './util.js';
 import { addView, autoSize, cameraStatus, redraw, scheduleRedraw, toFrame } from './views.js';
 
 const LIVE_FPS = 15;
@@ -164,6 +164,7 @@ export function mountCamera(root, id) {
     const size = m?.size ?? cam?.size;
     if (Array.isArray(size)) parts.push(`${size[0]}×${size[1]}`);
     if (m?.frame !== undefined) parts.push(`frame ${m.frame}`);
+    if (cam?.node?.ip) parts.push(`node ${nodeText(cam.node)}`);
     info.textContent = parts.join(' · ');
     pauseBtn.classList.toggle('primary', status !== 'paused');
     resumeBtn.classList.toggle('primary', status === 'paused');

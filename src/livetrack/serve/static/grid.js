@@ -2,7 +2,7 @@
 
 import { configure } from './live.js';
 import { hooks, liveOf, onCameras, onFrame } from './state.js';
-import { el, num, setChildren } from './util.js';
+import { el, nodeText, num, setChildren } from './util.js';
 import { addView, autoSize, cameraStatus, redraw } from './views.js';
 
 const TILE_HEIGHT = 240;
@@ -34,7 +34,8 @@ export function mountGrid(root) {
     t.badge.className = `badge status-${status}`;
     t.fps.textContent = status === 'live' ? `${num(fps, 1)} fps` : '';
     t.objects.textContent = status !== 'offline' && objects !== undefined && objects !== null ? `${objects} object${objects === 1 ? '' : 's'}` : '';
-    t.foot.textContent = status === 'offline' && error ? error : `${cam.mode || ''}${cam.source ? ` · ${cam.source}` : ''}`;
+    const where = cam.node?.ip ? ` · node ${nodeText(cam.node)}` : '';
+    t.foot.textContent = status === 'offline' && error ? error : `${cam.mode || ''}${cam.source ? ` · ${cam.source}` : ''}${where}`;
     t.foot.title = t.foot.textContent;
     t.node.classList.toggle('offline', status === 'offline');
   }

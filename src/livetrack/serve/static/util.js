@@ -47,6 +47,13 @@ export function dateTime(epochS) {
     `${pad(d.getHours())}:${pad(d.getMinutes())}:${pad(d.getSeconds())}`;
 }
 
+/** Where a camera's Ray actor runs: `IP/node-id-prefix`, and its restarts. */
+export function nodeText(node) {
+  const id = node.id ? `/${String(node.id).slice(0, 6)}` : '';
+  const again = node.restarts ? ` (restarted ${node.restarts}×)` : '';
+  return `${node.ip}${id}${again}`;
+}
+
 /** A number shortened for display: 3 significant-ish decimals, integers as they are. */
 export function num(x, digits = 1) {
   if (x === null || x === undefined || Number.isNaN(Number(x))) return '–';

@@ -21,7 +21,10 @@ Why a PID (and mount, for ``/proc``) namespace as well as the network one:
   outlives the call even if the trap never runs.
 
 Ray 2.61 turns token authentication on by default: each call makes a fresh token
-(``RAY_AUTH_TOKEN``, inherited by the nodes and by the script's drivers).
+(``RAY_AUTH_TOKEN``, inherited by the nodes and by the script's drivers). Ray also turns
+``--node-ip-address=127.0.0.1`` into "a remotely reachable IP" found by resolving the
+hostname, so the namespace gets its own /etc/hosts (a bind mount, private to its mount
+namespace) that maps the hostname to 127.0.0.1.
 """
 
 from __future__ import annotations
@@ -62,8 +65,8 @@ _NODE_PORTS = (
 
 
 class RayRun(subprocess.CompletedProcess):
-    """``subprocess.CompletedProcess`` plus ``temp_dir``: the Ray temp folder as it appears
-    on the Ray processes' command lines (``pgrep -f`` it to look for survivors)."""
+    """``subprocess.CompletedProcess`` plus ``temp_dir``: the Ray temp dir as it appears on
+    the Ray processes' command lines (look for it in /proc/*/cmdline to find survivors)."""
 
     def __init__(self, done: subprocess.CompletedProcess, temp_dir: str):
         super().__init__(done.args, done.returncode, done.stdout, done.stderr)
@@ -108,7 +111,7 @@ def _node_flags(i: int) -> str:
     return " ".join(f"--{k}={v}" for k, v in _NODE_PORTS[i].items())
 
 
-def _prelude(ray: str, temp: str, port: int, plasma_dir: str | None) -> str:
+def _prelude(ray: str, base: str, temp: str, port: int, plasma_dir: str | None) -> str:
     """bash that starts the two nodes (their output goes to stderr) and exports RAY_ADDRESS."""
     q = shlex.quote
     common = (f"--node-ip-address=127.0.0.1 --num-cpus=1 --num-gpus=0 "
@@ -125,16 +128,31 @@ def _prelude(ray: str, temp: str, port: int, plasma_dir: str | None) -> str:
     worker = (f"{q(ray)} start --address=127.0.0.1:{port} {common} {_node_flags(1)} "
               "--include-log-monitor=false "
               f"--resources={q(json.dumps({WORKER_RESOURCE: 1}))}")
+    hosts = q(f"{base}/hosts")
     return "\n".join([
-        "set -u",
         "unset RAY_ADDRESS",
         f"trap 'rc=$?; trap - EXIT; {q(ray)} stop --force >/dev/null 2>&1; exit $rc' EXIT",
         "ip link set lo up || exit 90",
+        # Ray replaces --node-ip-address=127.0.0.1 by "a remotely reachable IP": with no
+        # route out it falls back to resolving the hostname, which /etc/hosts may map to an
+        # address this namespace lacks (ray start then waits for ever on the GCS). This
+        # mount namespace's own /etc/hosts maps the hostname to 127.0.0.1.
+        f"printf '127.0.0.1 localhost %s\\n::1 localhost ip6-localhost\\n' \"$(hostname)\" > {hosts}"
+        f" && mount --bind {hosts} /etc/hosts"
+        " || echo 'ray_netns: could not bind-mount /etc/hosts' >&2",
         f"{head} 1>&2 || {{ echo 'ray_netns: the head node did not start' >&2; exit 91; }}",
         f"{worker} 1>&2 || {{ echo 'ray_netns: the second node did not start' >&2; exit 92; }}",
-        f"export RAY_ADDRESS=127.0.0.1:{port}",
+        f"export RAY_ADDRESS=127.0.0.1:{port} RAY_NETNS_TEMP_DIR={q(temp)}",
         "",
     ])
+
+
+class RayTimeout(subprocess.TimeoutExpired):
+    """``subprocess.TimeoutExpired`` (text output) whose message ends with the stderr tail."""
+
+    def __str__(self) -> str:
+        tail = "\n".join((self.stderr or "").splitlines()[-25:])
+        return f"the Ray cluster script ran past {self.timeout} s; its stderr ended:\n{tail}"
 
 
 def run_in_ray_cluster(script: str, *, timeout: float = 300, env: dict | None = None,
@@ -146,14 +164,15 @@ def run_in_ray_cluster(script: str, *, timeout: float = 300, env: dict | None = 
     In the script ``RAY_ADDRESS`` is ``127.0.0.1:<port>`` (``ray.init()`` connects to it),
     ``python`` and ``ray`` are this interpreter's, and both nodes are alive; the nodes
     have one CPU each and the custom resources ``HEAD_RESOURCE`` / ``WORKER_RESOURCE``.
-    ``ray start`` output goes to stderr, so stdout is the script's. Exit status: the
-    script's; 90-92 if the namespace or a node did not come up.
+    ``RAY_NETNS_TEMP_DIR`` is Ray's temp dir. ``ray start`` output goes to stderr, so
+    stdout is the script's. Exit status: the script's; 90-92 if the namespace or a node
+    did not come up.
 
     ``env``: variables added to ``os.environ``. ``temp_dir``: where Ray's session folder
     (logs) goes, e.g. a pytest ``tmp_path / "ray"``; when it is too long for Ray's Unix
     sockets the nodes are given a short link to it in /tmp. Without it a throwaway folder
-    in /tmp is used and removed. ``subprocess.TimeoutExpired`` after ``timeout`` seconds;
-    the namespace's processes are all killed then too.
+    in /tmp is used and removed. After ``timeout`` seconds: ``RayTimeout`` (a
+    ``subprocess.TimeoutExpired``), with the namespace's processes all killed.
     """
     ok, why = ray_cluster_available()
     if not ok:
@@ -193,11 +212,21 @@ def run_in_ray_cluster(script: str, *, timeout: float = 300, env: dict | None = 
     if plasma_dir:
         full_env["RAY_OBJECT_STORE_ALLOW_SLOW_STORAGE"] = "1"
     full_env.pop("RAY_AUTH_TOKEN_PATH", None)
-    cmd = [*_unshare_cmd(), "bash", "-c", _prelude(ray, str(temp), port, plasma_dir) + script]
+    prelude = _prelude(ray, str(base), str(temp), port, plasma_dir)
+    cmd = [*_unshare_cmd(), "bash", "-c", prelude + script]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
                               env=full_env, cwd=cwd)
+    except subprocess.TimeoutExpired as e:
+        def text(b):
+            return b.decode(errors="replace") if isinstance(b, bytes) else (b or "")
+        raise RayTimeout(cmd, timeout, text(e.stdout), text(e.stderr)) from None
     finally:
+        latest = base.resolve() / "ray" / "session_latest"
+        if made and latest.is_symlink():  # it points through the link removed below
+            target = Path(os.readlink(latest)).name
+            latest.unlink()
+            latest.symlink_to(target)
         for path in made:
             shutil.rmtree(path, ignore_errors=True)
     return RayRun(done, str(temp))

@@ -107,7 +107,7 @@ def _kill_workers() -> int:
     """SIGKILL this process's pool workers (not the manager that carries progress)."""
     n = 0
     for child in mp.active_children():
-        if child.name.startswith("SpawnProcess"):
+        if child.name.startswith(("ForkServerProcess", "SpawnProcess")):
             os.kill(child.pid, signal.SIGKILL)
             n += 1
     return n

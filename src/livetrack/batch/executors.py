@@ -5,7 +5,8 @@ outputs back as they finish, retrying tasks whose worker died.  The driver
 (:mod:`livetrack.batch.archive`) decides the work; only this part differs.
 
 - :class:`LocalExecutor`: ``N`` worker processes of this machine
-  (:class:`concurrent.futures.ProcessPoolExecutor`, ``spawn``).  A killed
+  (:class:`concurrent.futures.ProcessPoolExecutor`; a ``forkserver`` that has
+  imported the pipeline once forks them, so a worker starts in milliseconds).  A killed
   worker breaks the pool; it is rebuilt and the unfinished tasks are submitted
   again (each at most ``retries`` more times).
 - :class:`RayExecutor`: Ray tasks (Moritz et al., "Ray: A Distributed
@@ -69,7 +70,9 @@ class LocalExecutor:
     def run(self, tasks: Sequence[Task], settings: BatchSettings,
             progress: Progress | None = None) -> Iterator[TaskOutput]:
         """Run ``tasks``; yield each output as it finishes (any order)."""
-        ctx = mp.get_context("spawn")
+        ctx = mp.get_context("forkserver")
+        # the fork server imports the pipeline once; every worker is a fork of it
+        ctx.set_forkserver_preload(["livetrack.batch.task", "livetrack.apps.run"])
         with ctx.Manager() as manager:
             q = manager.Queue()
             attempts = {t.key: 0 for t in tasks}

@@ -10,7 +10,9 @@ camera.
   per camera calls the actor directly (Ray's actor calls go from the caller's
   worker to the actor's, and large results are pulled from the actor's node
   object store, never relayed through the head node).  Only frames newer than
-  the last one are sent.
+  the last one are sent, and only while someone watches the camera (a viewer
+  read its newest frame in the last :data:`WANTED_S` seconds); otherwise the
+  poll carries status and events, twice a second.
 - Ray restarts an actor whose process or node dies (``max_restarts=-1``).  The
   new actor starts with the settings the camera had when the server last saw
   it (the proxy hands them over), reconnects its source, and numbers its frames
@@ -45,6 +47,10 @@ from livetrack.serve.camera import EVENT_RING, LiveCamera, LiveFrame
 CHANGE_TIMEOUT_S = 30.0
 #: a poll that takes longer than this marks the camera offline
 POLL_TIMEOUT_S = 5.0
+#: frames are fetched while someone read :attr:`RemoteCamera.latest` this recently
+WANTED_S = 3.0
+#: poll period (status, events) of a camera nobody watches
+IDLE_POLL_S = 0.5
 
 
 class CameraActor:
@@ -85,10 +91,11 @@ class CameraActor:
             self.camera.target_tracker = target_tracker
             self.camera.start()
 
-    def poll(self, seq: int, event_seq: int, version: int) -> dict[str, Any]:
-        """The news since the caller's ``seq`` / ``event_seq`` / ``version``."""
+    def poll(self, seq: int, event_seq: int, version: int, frame: bool = True) -> dict[str, Any]:
+        """The news since the caller's ``seq`` / ``event_seq`` / ``version`` (``frame``:
+        with the newest frame when it is newer than ``seq``)."""
         cam = self.camera
-        latest = cam.latest
+        latest = cam.latest if frame else None
         newest, events = cam.events_since(event_seq)
         out: dict[str, Any] = {
             "boot": self.where["boot"], "latest": latest if latest and latest.seq > seq else None,
@@ -179,6 +186,8 @@ class RemoteCamera:
         self._thread: threading.Thread | None = None
         self._fps = float(config.fps or 25.0)
         self._layers: tuple[int, list[Any]] | None = None
+        self._read_at = time.monotonic()
+        self._poll_lock = threading.Lock()
 
     # ------------------------------------------------------------------ lifetime
 
@@ -220,20 +229,27 @@ class RemoteCamera:
     def _poll_loop(self) -> None:
         period = 1.0 / max(1.0, min(self._fps * max(self.speed, 1.0), 30.0))
         while not self._halt.is_set():
+            wanted = time.monotonic() - self._read_at < WANTED_S
             t0 = time.monotonic()
             try:
-                self._poll_once()
+                self._poll_once(wanted)
             except Exception as exc:  # noqa: BLE001 - an actor that died or a slow node
                 self._status = "offline"
                 self.error = (f"camera actor unreachable ({type(exc).__name__}); Ray restarts "
                               "it when its process or node died")
                 self._halt.wait(0.5)
-            self._halt.wait(max(0.0, period - (time.monotonic() - t0)))
+            pause = period if wanted else IDLE_POLL_S
+            self._halt.wait(max(0.0, pause - (time.monotonic() - t0)))
 
-    def _poll_once(self) -> None:
+    def _poll_once(self, frame: bool = True) -> None:
+        with self._poll_lock:  # the poll thread, and a viewer's first read after a pause
+            self._poll_locked(frame)
+
+    def _poll_locked(self, frame: bool) -> None:
         ray = self._ray
         reply = ray.get(self._actor.poll.remote(self._remote_seq, self._remote_event_seq,
-                                                self._remote_version), timeout=POLL_TIMEOUT_S)
+                                                self._remote_version, frame),
+                        timeout=POLL_TIMEOUT_S)
         if reply["boot"] != self._boot:
             restarted = self._boot is not None
             self._boot = reply["boot"]
@@ -283,7 +299,19 @@ class RemoteCamera:
 
     @property
     def latest(self) -> LiveFrame | None:
-        """The newest frame received from the actor."""
+        """The newest frame received from the actor (reading it keeps frames coming).
+
+        The first read after nobody watched for :data:`WANTED_S` seconds fetches the
+        newest frame at once, so that a one-off ``latest.jpg`` is not stale.
+        """
+        now = time.monotonic()
+        idle = now - self._read_at >= WANTED_S
+        self._read_at = now
+        if idle and self._boot is not None:
+            try:
+                self._poll_once(True)
+            except Exception:  # noqa: BLE001 - the poll thread reports the actor's state
+                pass
         return self._latest
 
     def overlay_layers(self) -> list[Any]:

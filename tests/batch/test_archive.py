@@ -8,6 +8,7 @@ import json
 import multiprocessing as mp
 import os
 import signal
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from livetrack.apps.run import run_track
 from livetrack.batch import find_inputs, run_batch
 from livetrack.batch.executors import LocalExecutor
 from livetrack.batch.stitch import parse_rows
+from livetrack.errors import ConfigError
 from livetrack.store import open_store
 
 # short clips: a few seconds each on this machine's 2 cores
@@ -130,30 +132,65 @@ def test_killed_worker_is_retried_nothing_lost_or_twice(clips, reference, tmp_pa
     assert _stored(out / "events.sqlite") == {n: _logged(reference[n]) for n in list(reference)[:2]}
 
 
-def test_cut_file_keeps_the_ids_of_the_uncut_run(tmp_path: Path) -> None:
-    """A 900-frame scene cut into 3 segments (warm-up 100) against the uncut run.
+SITE = """
+[[camera]]
+id = "synthetic"
+source = "synth"
 
-    Tolerance: every box of the uncut run is in the cut run (same frame, IoU >= 0.99) and
-    the identities agree (IDF1 >= 99 %; seeds 1, 2, 5 of a 1500-frame, 10-object scene
-    gave 100, 99.9 and 100 while this module was written), event counts per kind equal.
+[[camera.line]]
+name = "middle"
+a = [160.0, 239.0]
+b = [160.0, 0.0]
+directions = ["left_to_right", "right_to_left"]
+
+[[camera.zone]]
+name = "left"
+polygon = [[0.0, 0.0], [0.4, 0.0], [0.4, 1.0], [0.0, 1.0]]
+units = "fractions"
+"""
+
+
+def _counts(folder: Path) -> Counter:
+    events = [json.loads(x) for x in (folder / "events.jsonl").read_text().splitlines()]
+    return Counter((e["kind"], e["phase"], e["data"].get("direction", e["data"].get("zone", "")))
+                   for e in events)
+
+
+def test_cut_file_keeps_the_ids_and_counts_of_the_uncut_run(tmp_path: Path) -> None:
+    """A 900-frame scene with a counting line and a zone, cut into 3 segments (warm-up 100),
+    against the uncut run.
+
+    Tolerance: the identities agree (IDF1 >= 99 %, at most 1 switch) and the events per
+    kind, phase and line direction or zone are equal.  While this module was written:
+    IDF1 100 / 99.9 / 100 on seeds 1, 2, 5 of a 1500-frame 10-object scene, and equal
+    counts (6 line crossings each) on seeds 2, 3, 4 of this one.
     """
     from livetrack.eval.mot import evaluate_mot
 
+    site = tmp_path / "site.toml"
+    site.write_text(SITE)
     spec = "synth:n_frames=900,n_objects=8,seed=2"
-    whole = run_batch([spec], tmp_path / "whole", workers=1, segment_frames=None, progress=False)
-    cut = run_batch([spec], tmp_path / "cut", workers=2, segment_frames=300, warmup=100,
-                    progress=False)
+    whole = run_batch([spec], tmp_path / "whole", config=site, workers=1, segment_frames=None,
+                      progress=False)
+    cut = run_batch([spec], tmp_path / "cut", config=site, workers=2, segment_frames=300,
+                    warmup=100, progress=False)
     assert cut.files[0].segments == 3
     name = whole.files[0].name
     a = parse_rows((tmp_path / "whole" / name / "tracks.txt").read_text())
     gt = np.c_[a[:, :6], np.ones(len(a)), -np.ones((len(a), 3))]
     np.savetxt(tmp_path / "gt.txt", gt, delimiter=",", fmt="%g")
-    r = evaluate_mot(tmp_path / "gt.txt", tmp_path / "cut" / name / "tracks.txt", (640, 480))
+    r = evaluate_mot(tmp_path / "gt.txt", tmp_path / "cut" / name / "tracks.txt", (320, 240))
     assert r["idf1"] >= 99.0 and r["idsw"] <= 1, r
     summary = json.loads((tmp_path / "cut" / name / "summary.json").read_text())
     assert len(summary["segments"]) == 3 and summary["frames"] == 900
-    kinds = {}
-    for path in (tmp_path / "whole", tmp_path / "cut"):
-        events = [json.loads(x) for x in (path / name / "events.jsonl").read_text().splitlines()]
-        kinds[path.name] = sorted(e["kind"] for e in events)
-    assert kinds["cut"] == kinds["whole"]
+    counts = _counts(tmp_path / "whole" / name)
+    assert counts == _counts(tmp_path / "cut" / name)
+    assert sum(v for k, v in counts.items() if k[0] == "line_cross") >= 4  # the line counts
+
+
+def test_a_bad_analytics_table_fails_before_any_work(tmp_path: Path) -> None:
+    site = tmp_path / "site.toml"
+    site.write_text(SITE.replace('"fractions"', '"fraction"'))
+    with pytest.raises(ConfigError, match="units 'fraction'"):
+        run_batch(SYNTH, tmp_path / "out", config=site, workers=1, progress=False)
+    assert not (tmp_path / "out").exists()

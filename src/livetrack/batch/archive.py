@@ -369,6 +369,13 @@ def _check_settings(settings: BatchSettings) -> None:
     MODELS.entry(detector)
     trackers.entry(tracker)
     split_params(settings.params, detector, tracker)
+    if cam is not None:  # the zones, lines and other analytics tables build
+        import tempfile
+
+        from livetrack.apps.site import build_stages
+
+        with tempfile.TemporaryDirectory(prefix="livetrack-check-") as tmp:
+            build_stages(cam, Path(tmp))
 
 
 def _finish(item: ArchiveInput, outputs: list[TaskOutput], settings: BatchSettings,

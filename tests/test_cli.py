@@ -83,7 +83,8 @@ def test_every_command_has_a_handler_in_apps():
                  ("eval", "mot"): words["gt"], ("liveness", "gather"): words["gather"],
                  ("liveness", "train"): words["train"], ("liveness", "eval"): words["eval"],
                  ("liveness", "run"): words["run"], ("events",): ["db"],
-                 ("counts",): ["db", "--by", "hour"], ("report",): ["db", "--out", "o"]}.get(
+                 ("counts",): ["db", "--by", "hour"], ("report",): ["db", "--out", "o"],
+                 ("batch",): ["v", "--out", "o"]}.get(
                      cmd.path, [])
         assert parser.parse_args([*cmd.path, *extra]).handler == cmd.handler
 

@@ -121,7 +121,6 @@ def _prelude(ray: str, base: str, temp: str, port: int, plasma_dir: str | None) 
         common += f" --plasma-directory={q(plasma_dir)}"
     head = (f"{q(ray)} start --head --port={port} {common} {_node_flags(0)} "
             "--include-dashboard=false --dashboard-host=127.0.0.1 "
-            "--ray-client-server-port=10001 "
             f"--resources={q(json.dumps({HEAD_RESOURCE: 1}))}")
     # one log monitor per host: both nodes write into the same session folder, which
     # each monitor would publish whole (every worker line twice in the driver)

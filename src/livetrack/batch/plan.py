@@ -70,7 +70,7 @@ def plan_segments(frames: int | None, segment_frames: int | None,
 
     Examples
     --------
-    >>> [(s.warm_start, s.start, s.stop) for s in plan_segments(1000, 400, 100)]
+    >>> [(s.warm_start, s.start, s.stop) for s in plan_segments(1200, 400, 100)]
     [(0, 0, 400), (300, 400, 800), (700, 800, None)]
     >>> plan_segments(500, 400, 100) == [WHOLE]
     True

@@ -151,7 +151,17 @@ def test_ctrl_c_exits_130(monkeypatch, capsys):
 
     monkeypatch.setattr(cli, "load_handler", lambda target: handler)
     assert main(["methods"]) == 130
-    assert capsys.readouterr().err.strip() == "livetrack: interrupted"
+    assert capsys.readouterr().err.strip() == (
+        "livetrack: stopped by Ctrl-C; what was written so far is complete")
+
+
+def test_signal_handlers_are_put_back(monkeypatch):
+    import signal
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(cli, "load_handler", lambda target: lambda args: 0)
+    assert main(["methods"]) == 0
+    assert signal.getsignal(signal.SIGTERM) is before
 
 
 def test_a_bug_keeps_its_traceback(monkeypatch):

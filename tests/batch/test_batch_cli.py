@@ -63,3 +63,29 @@ def test_events_go_to_a_shared_postgresql_store(postgres_url: str, tmp_path: Pat
         store.close()
     table = json.loads((tmp_path / "out" / "batch.json").read_text())
     assert table["events_stored"] == sum(f.events for f in s.files)
+
+
+def test_sigterm_stops_the_workers_and_keeps_the_finished_files(tmp_path: Path) -> None:
+    import signal
+    import time
+
+    short = [CLIP, "synth:n_frames=60,n_objects=3,seed=32"]
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "livetrack", "batch", *short,
+                             "synth:n_frames=100000,seed=33", "--out", str(out), "--workers", "2",
+                             "--quiet"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while not all((out / n / "summary.json").exists() for n in ("synth-n_frames60-n_objects3-seed31",
+                                                               "synth-n_frames60-n_objects3-seed32")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < 120
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)  # the long file's worker is ended, not awaited
+    assert proc.returncode == 143
+    assert err.strip().splitlines() == [
+        "livetrack: stopped by SIGTERM; what was written so far is complete"]
+    assert not (out / "synth-n_frames100000-seed33").exists()
+    again = run_batch(short, out, workers=1, progress=False)
+    assert [f.status for f in again.files] == ["skipped", "skipped"]

@@ -14,8 +14,9 @@ outputs back as they finish, retrying tasks whose worker died.  The driver
   one CPU each, retried by Ray itself when their worker process or node dies
   (``max_retries``).
 
-Progress comes back through a queue (a manager queue here, a
-:class:`ray.util.queue.Queue` actor on a cluster).  This module implements no
+Progress comes back through a queue (a :class:`multiprocessing.Queue` handed to
+each worker when it starts, here; a :class:`ray.util.queue.Queue` actor on a
+cluster).  This module implements no
 other paper.
 """
 
@@ -23,12 +24,13 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing as mp
+import os
 import queue as queue_module
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from livetrack.batch.plan import BatchSettings, Task, cpu_count
-from livetrack.batch.task import TaskOutput, run_task
+from livetrack.batch.task import TaskOutput, run_task, set_progress_queue
 from livetrack.errors import ConfigError
 
 #: extra tries of a task whose worker died
@@ -62,6 +64,7 @@ class LocalExecutor:
         self.workers = workers or cpu_count()
         self.retries = retries
         self.restarts = 0
+        self._broken = False
 
     def describe(self) -> str:
         """One line for the log."""
@@ -70,49 +73,74 @@ class LocalExecutor:
     def run(self, tasks: Sequence[Task], settings: BatchSettings,
             progress: Progress | None = None) -> Iterator[TaskOutput]:
         """Run ``tasks``; yield each output as it finishes (any order)."""
+        # workers ended at once on Ctrl-C / SIGTERM leave the pool's semaphores registered
+        # with multiprocessing's resource tracker, which would warn about them at exit (a
+        # process started after this sees the setting; the user's own setting wins)
+        os.environ.setdefault("PYTHONWARNINGS", "ignore:resource_tracker:UserWarning")
         ctx = mp.get_context("forkserver")
         # the fork server imports the pipeline once; every worker is a fork of it
         ctx.set_forkserver_preload(["livetrack.batch.task", "livetrack.apps.run"])
-        with ctx.Manager() as manager:
-            q = manager.Queue()
+        q = ctx.Queue()
+        try:
             attempts = {t.key: 0 for t in tasks}
             todo = list(tasks)
             while todo:
-                with cf.ProcessPoolExecutor(self.workers, mp_context=ctx) as pool:
+                with cf.ProcessPoolExecutor(self.workers, mp_context=ctx,
+                                            initializer=set_progress_queue,
+                                            initargs=(q,)) as pool:
                     futures = {}
                     for t in todo:
                         attempts[t.key] += 1
-                        futures[pool.submit(run_task, t, settings, q)] = t
+                        futures[pool.submit(run_task, t, settings)] = t
                     todo = []
                     pending = set(futures)
-                    broken = False
-                    while pending:
-                        done, pending = cf.wait(pending, _POLL_S, cf.FIRST_COMPLETED)
-                        _drain(q, progress)
-                        for fut in done:
-                            task = futures[fut]
-                            try:
-                                out = fut.result()
-                            except cf.process.BrokenProcessPool:
-                                broken = True
-                                if attempts[task.key] <= self.retries:
-                                    todo.append(task)
-                                else:
-                                    yield _failed(task, f"{task.input.source}: its worker died "
-                                                  f"{attempts[task.key]} times", attempts[task.key])
-                                continue
-                            except Exception as exc:  # noqa: BLE001 - a bug in one file's task
-                                out = _failed(task, f"{task.input.source}: {type(exc).__name__}: "
-                                              f"{exc}", attempts[task.key])
-                            out.attempts = attempts[task.key]
-                            yield out
-                    if broken:
+                    try:
+                        yield from self._collect(futures, pending, attempts, todo, q, progress)
+                    except BaseException:  # Ctrl-C, SIGTERM: stop the workers now
+                        _terminate(pool)
+                        raise
+                    if self._broken:
                         self.restarts += 1
                 _drain(q, progress)
             _drain(q, progress)
+        finally:
+            q.close()
+            q.cancel_join_thread()  # a worker killed mid-put must not hang the driver
+
+    def _collect(self, futures: dict, pending: set, attempts: dict[str, int], todo: list,
+                 q: Any, progress: Progress | None) -> Iterator[TaskOutput]:
+        """Yield the outputs of ``futures``; tasks of a broken pool go back to ``todo``."""
+        self._broken = False
+        while pending:
+            done, pending = cf.wait(pending, _POLL_S, cf.FIRST_COMPLETED)
+            _drain(q, progress)
+            for fut in done:
+                task = futures[fut]
+                try:
+                    out = fut.result()
+                except cf.process.BrokenProcessPool:
+                    self._broken = True
+                    if attempts[task.key] <= self.retries:
+                        todo.append(task)
+                    else:
+                        yield _failed(task, f"{task.input.source}: its worker died "
+                                      f"{attempts[task.key]} times", attempts[task.key])
+                    continue
+                except Exception as exc:  # noqa: BLE001 - a bug in one file's task
+                    out = _failed(task, f"{task.input.source}: {type(exc).__name__}: "
+                                  f"{exc}", attempts[task.key])
+                out.attempts = attempts[task.key]
+                yield out
 
     def close(self) -> None:
         """Nothing to release (the pool ends with each run)."""
+
+
+def _terminate(pool: cf.ProcessPoolExecutor) -> None:
+    """End the workers at once (no waiting for their tasks) and cancel what has not started."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _drain(q: Any, progress: Progress | None) -> None:

@@ -24,11 +24,21 @@ from livetrack.batch.plan import BatchSettings, Task
 REPORT_EVERY = 25
 
 
+#: the progress queue of a local worker process (set when the process starts)
+_QUEUE: Any = None
+
+
+def set_progress_queue(queue: Any) -> None:
+    """Worker initializer: where :func:`run_task` reports progress when given no queue."""
+    global _QUEUE
+    _QUEUE = queue
+
+
 class Reporter:
     """Sends ``(task key, frames done since the last report)`` to a queue, now and then.
 
-    The queue is a :class:`multiprocessing.managers` queue proxy (local workers)
-    or a :class:`ray.util.queue.Queue` (a cluster); both have ``put_nowait``.
+    The queue is a :class:`multiprocessing.Queue` (local workers) or a
+    :class:`ray.util.queue.Queue` (a cluster); both have ``put_nowait``.
     A queue that has gone away (the driver stopped) is ignored.
     """
 
@@ -97,7 +107,8 @@ def run_task(task: Task, settings: BatchSettings, queue: Any = None) -> TaskOutp
     settings : BatchSettings
         The run's methods, parameters and deployment.
     queue : queue, optional
-        Where :class:`Reporter` sends progress.
+        Where :class:`Reporter` sends progress; default the worker's
+        (:func:`set_progress_queue`), if any.
 
     Returns
     -------
@@ -110,7 +121,7 @@ def run_task(task: Task, settings: BatchSettings, queue: Any = None) -> TaskOutp
         import cv2
 
         cv2.setNumThreads(settings.threads)
-    reporter = Reporter(queue, task.key)
+    reporter = Reporter(queue if queue is not None else _QUEUE, task.key)
     seg = task.segment
     out = TaskOutput(task.key, task.input.name, seg.index, host=_host())
     t0 = time.perf_counter()

@@ -481,13 +481,23 @@ def track_detections(
     elapsed = 0.0
     empty = Detections.empty()
     reported = (TrackState.TRACKING, TrackState.RECOVERY)
-    for f in range(1, n + 1):
+    # work in proportion to the frames that hold detections, not to the largest frame
+    # number: once the tracker holds no live track, the empty frames up to the next
+    # detection change nothing and are skipped
+    with_dets = sorted(f for f in dets if 1 <= f <= n)
+    f = updates = 1
+    while f <= n:
         d = dets.get(f, empty)
         n_det += len(d)
         t0 = time.perf_counter()
         tracks = trk.update(d)
         elapsed += time.perf_counter() - t0
+        updates += 1
         rows.extend(track_rows(f, [t for t in tracks if t.state in reported]))
+        if not len(d) and hasattr(trk, "__len__") and len(trk) == 0:
+            f = _next_at_or_after(with_dets, f + 1, n + 1)
+            continue
+        f += 1
     table = np.asarray(rows, np.float64).reshape(-1, 7)
     if offline:
         from livetrack.track.offline import postprocess
@@ -496,7 +506,16 @@ def track_detections(
     write_mot_tracks(out_path, table)
     return {"tracker": name, "frames": n, "detections": n_det,
             "tracks": len(np.unique(table[:, 1])), "rows": len(table),
-            "updates_per_s": round(n / elapsed, 1) if elapsed > 0 else 0.0, "out": str(out_path)}
+            "updates_per_s": round((updates - 1) / elapsed, 1) if elapsed > 0 else 0.0,
+            "out": str(out_path)}
+
+
+def _next_at_or_after(frames: list[int], f: int, end: int) -> int:
+    """The first of the sorted ``frames`` at or after ``f``, else ``end``."""
+    import bisect
+
+    i = bisect.bisect_left(frames, f)
+    return frames[i] if i < len(frames) else end
 
 
 def track_detections_command(args: argparse.Namespace) -> int:

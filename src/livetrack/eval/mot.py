@@ -41,6 +41,7 @@ need one for ``np.asfarray``.)
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
@@ -187,6 +188,8 @@ def _run(seqs: Sequence[_SeqInput], tracker_name: str) -> dict[str, dict[str, An
                 f"{s.gt_path}: ground truth reaches frame {last_gt} but sequence {s.name} has "
                 f"{s.length} frames; fix seqLength in seqinfo.ini or pass length"
             )
+    lengths = {s.name: s.length for s in seqs}
+    seqs = [_compact(s) for s in seqs]
     with tempfile.TemporaryDirectory(prefix="livetrack-mot-") as tmp:
         gt_root, tr_root = Path(tmp) / "gt", Path(tmp) / "trackers"
         for s in seqs:
@@ -234,7 +237,36 @@ def _run(seqs: Sequence[_SeqInput], tracker_name: str) -> dict[str, dict[str, An
             raise DatasetError(f"TrackEval rejected sequence(s) {names}: {exc}") from None
     out = {name: _flatten(name, res) for name, res in per_seq.items()}
     out[COMBINED] = _flatten(COMBINED, combined)
+    if any(s.length != lengths[s.name] for s in seqs):  # report the true frame counts
+        for name, res in out.items():
+            if "frames" in res:
+                res["frames"] = lengths[name] if name in lengths else sum(lengths.values())
     return out
+
+
+def _compact(s: _SeqInput) -> _SeqInput:
+    """``s`` without the frames that hold neither ground truth nor tracks, when they are
+    most of it (a frame number of 1e8 in a file of ten rows).
+
+    TrackEval visits every frame up to the sequence length; frames with no box on
+    either side add nothing to any metric (HOTA, CLEAR and Identity sum over
+    frames, and an id's switches and fragments are counted between the frames in
+    which it appears), so renumbering the occupied frames 1, 2, ... in order
+    gives the same scores at a cost in proportion to the rows.
+    """
+    used = np.union1d(s.gt[:, 0], s.tracks[:, 0]) if len(s.gt) or len(s.tracks) else np.ones(1)
+    if s.length <= 4 * len(used) + 1000:
+        return s
+    rank = {float(f): i + 1 for i, f in enumerate(used.tolist())}
+
+    def renumber(rows: np.ndarray) -> np.ndarray:
+        out = rows.copy()
+        if len(out):
+            out[:, 0] = [rank[float(f)] for f in out[:, 0]]
+        return out
+
+    return dataclasses.replace(s, gt=renumber(s.gt), tracks=renumber(s.tracks),
+                               length=max(1, len(used)))
 
 
 def _seq_name(gt_path: Path) -> str:

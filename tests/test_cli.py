@@ -155,6 +155,34 @@ def test_ctrl_c_exits_130(monkeypatch, capsys):
         "livetrack: stopped by Ctrl-C; what was written so far is complete")
 
 
+@pytest.mark.parametrize("name, code", [("SIGTERM", 143), ("SIGHUP", 129)])
+def test_stop_signals_unwind_like_ctrl_c(monkeypatch, capsys, name, code):
+    import os
+    import signal
+    import time
+
+    seen = []
+
+    def handler(args):
+        try:
+            os.kill(os.getpid(), getattr(signal, name))
+            time.sleep(5)  # the handler raises before this ends
+        except KeyboardInterrupt:
+            seen.append("unwound")  # a job's finally blocks run: outputs closed, summary written
+            raise
+
+    monkeypatch.setattr(cli, "load_handler", lambda target: handler)
+    sig = getattr(signal, name)
+    inherited = signal.signal(sig, signal.SIG_DFL)  # a harness may run us with SIGHUP ignored
+    try:
+        assert main(["methods"]) == code
+    finally:
+        signal.signal(sig, inherited)
+    assert seen == ["unwound"]
+    assert capsys.readouterr().err.strip() == (
+        f"livetrack: stopped by {name}; what was written so far is complete")
+
+
 def test_signal_handlers_are_put_back(monkeypatch):
     import signal
 

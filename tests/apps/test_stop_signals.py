@@ -1,6 +1,7 @@
 """Stopping a running job from outside, as a service manager or a closed terminal does.
 
-SIGTERM and SIGHUP stop ``livetrack run`` and ``livetrack detect`` like Ctrl-C: exit code
+SIGTERM stops ``livetrack run`` and ``livetrack detect`` like Ctrl-C (SIGHUP takes the same
+path: ``tests/test_cli.py``): exit code
 128 + the signal, one stderr line, the annotated video finalised (it opens and holds the
 frames processed, give or take the one in flight), ``summary.json`` written with ``"interrupted": true``.  SIGKILL cannot
 be handled: it leaves the tracks file and the event log valid up to their last whole line
@@ -18,7 +19,6 @@ import time
 from pathlib import Path
 
 import cv2
-import pytest
 
 LONG = "synth:n_frames=100000,n_objects=5,seed=3"
 
@@ -51,14 +51,14 @@ def _frames_in(video: Path) -> int:
     return n
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
-def test_run_stops_cleanly_on_a_signal(tmp_path: Path, sig: signal.Signals) -> None:
+def test_run_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
+    sig = signal.SIGTERM
     out = tmp_path / "out"
     proc = _start("run", LONG, "--out", str(out), cwd=tmp_path)
     _wait_for(lambda: _lines(out / "tracks.txt") >= 20, proc, "20 rows of tracks")
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + sig
+    assert proc.returncode == 128 + sig, err[-3000:]
     last = err.strip().replace("\r", "\n").splitlines()[-1]
     assert last == f"livetrack: stopped by {sig.name}; what was written so far is complete"
     summary = json.loads((out / "summary.json").read_text())

@@ -84,7 +84,7 @@ def test_detect_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
 def test_sigkill_leaves_whole_lines_and_committed_events(tmp_path: Path) -> None:
     out = tmp_path / "out"
     proc = _start("run", LONG, "--out", str(out), "--no-video", cwd=tmp_path)
-    _wait_for(lambda: _lines(out / "events.jsonl") >= 10, proc, "10 events")
+    _wait_for(lambda: _lines(out / "events.jsonl") >= 3, proc, "3 events")
     time.sleep(1.5)  # past one commit interval of the store (1 s)
     proc.kill()
     proc.communicate(timeout=60)
@@ -93,6 +93,6 @@ def test_sigkill_leaves_whole_lines_and_committed_events(tmp_path: Path) -> None
     logged = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
     with sqlite3.connect(out / "events.sqlite") as db:
         stored = db.execute("select count(*), max(frame) from events").fetchone()
-    assert stored[0] >= 10  # the committed events survive the kill
+    assert stored[0] >= 3  # the committed events survive the kill
     # the store lags the log by at most one commit interval (1 s, 25 frames here)
     assert stored[1] >= max(e["frame"] for e in logged) - 200

@@ -470,14 +470,26 @@ class Pipeline:
                 events.extend(finish(self._last_frame) or ())
         self._base_detector, self.detect_size, self.detector = base, size, scaled
         self.analytics = steps
+        events, error = self._end_events(events)
+        if error is not None:
+            raise error
+        return events
+
+    def _end_events(self, events: list[Event]) -> tuple[list[Event], BaseException | None]:
+        """Stamp, count and hand events that belong to no frame to every sink that takes
+        them; return them and the first error a sink raised (every sink is tried)."""
         if self.camera:
             events = self._stamp(events)
         self.stats.count(events)
+        error: BaseException | None = None
         if events:
             for sink in self.sinks:
                 if has_end_events(sink):
-                    sink.write_events(events)  # type: ignore[attr-defined]
-        return events
+                    try:
+                        sink.write_events(events)  # type: ignore[attr-defined]
+                    except Exception as exc:  # noqa: BLE001 - the others still get them
+                        error = error or exc
+        return events, error
 
     @property
     def stopping(self) -> bool:
@@ -650,16 +662,8 @@ class Pipeline:
                     except Exception as exc:  # noqa: BLE001 - sinks are closed below, re-raised after
                         error = error or exc
             events.extend(self._lifecycle.finish(self._last_frame, reason))
-            if self.camera:
-                events = self._stamp(events)
-            self.stats.count(events)
-            if events:
-                for sink in self.sinks:
-                    if has_end_events(sink):
-                        try:
-                            sink.write_events(events)  # type: ignore[attr-defined]
-                        except Exception as exc:  # noqa: BLE001 - closed below, re-raised after
-                            error = error or exc
+            _, sink_error = self._end_events(events)
+            error = error or sink_error
         for sink in self.sinks:
             try:
                 sink.close()

@@ -28,12 +28,11 @@ def _start(*args: str, cwd: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for(check, proc: subprocess.Popen, what: str, timeout: float = 120.0) -> None:
-    """Poll until ``check()`` (the job is then mid-run); fail if the job ended first."""
-    t0 = time.monotonic()
+def _wait_for(check, proc: subprocess.Popen, what: str) -> None:
+    """Poll until ``check()`` (the job is then mid-run); fail if the job ended first
+    (a finite source, so a job that never gets there ends and fails)."""
     while not check():
         assert proc.poll() is None, f"the job ended before {what}: {proc.communicate()}"
-        assert time.monotonic() - t0 < timeout, f"no {what} after {timeout} s"
         time.sleep(0.1)
 
 

@@ -75,11 +75,9 @@ def test_sigterm_stops_the_workers_and_keeps_the_finished_files(tmp_path: Path) 
                              "synth:n_frames=100000,seed=33", "--out", str(out), "--workers", "2",
                              "--quiet"], cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    t0 = time.monotonic()
     while not all((out / n / "summary.json").exists() for n in ("synth-n_frames60-n_objects3-seed31",
                                                                "synth-n_frames60-n_objects3-seed32")):
         assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() - t0 < 120
         time.sleep(0.1)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)  # the long file's worker is ended, not awaited

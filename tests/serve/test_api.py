@@ -350,6 +350,7 @@ def test_a_liveness_camera_reports_each_face(tmp_path, shared_data):
 def test_stopping_the_server_commits_the_events(tmp_path):
     from livetrack.store import open_store
 
+    started = time.time()
     site = make_site(tmp_path, speed=0.0)
     with TestClient(create_app(site)):
         cam = site.camera("street")
@@ -358,4 +359,4 @@ def test_stopping_the_server_commits_the_events(tmp_path):
     with open_store(site.store) as store:
         stored = store.events(camera="street")
     assert any(e.kind == "zone_enter" for e in stored)
-    assert time.time() - stored[-1].time < 600
+    assert stored[-1].time >= started  # stamped by this run's clock, not an old one

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from livetrack.apps.progress import frame_bar
+from livetrack.errors import OutputError
 from livetrack.io.files import atomic_write_json
 from livetrack.pipeline import Pipeline
 from livetrack.types import FrameResult
@@ -106,5 +107,15 @@ def run_job(
         summary["error"] = error
         summary["interrupted"] = interrupted
         if summary_path is not None:
-            atomic_write_json(summary_path, summary)
+            _write_summary(summary_path, summary, failed=error is not None or interrupted)
     return summary
+
+
+def _write_summary(path: str | Path, summary: Mapping[str, Any], *, failed: bool) -> None:
+    """Write the summary; when the job already failed (a full disk, Ctrl-C), a summary
+    that cannot be written is left out so the first error is the one reported."""
+    try:
+        atomic_write_json(path, summary)
+    except OutputError:
+        if not failed:
+            raise

@@ -41,7 +41,7 @@ from livetrack.batch.plan import (
 from livetrack.batch.stitch import SegmentPart, parse_events, parse_rows, stitch
 from livetrack.batch.task import TaskOutput
 from livetrack.errors import ConfigError
-from livetrack.io.files import atomic_write_json, ensure_dir
+from livetrack.io.files import atomic_write_json, ensure_dir, output_error
 
 
 @dataclass
@@ -108,18 +108,22 @@ def _write_folder(final: Path, files: dict[str, bytes | str], summary: dict[str,
     for stale in (tmp, old):
         if stale.exists():
             shutil.rmtree(stale)
-    tmp.mkdir()
-    for name, data in files.items():
-        mode = "wb" if isinstance(data, bytes) else "w"
-        with open(tmp / name, mode) as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
     summary = dict(summary)
     summary["outputs"] = {("tracks" if n == "tracks.txt" else "events" if n == "events.jsonl"
                            else "video"): str(final / n) for n in files}
     summary["out"] = str(final)
-    atomic_write_json(tmp / "summary.json", summary)
+    try:
+        tmp.mkdir()
+        summary_text = json.dumps(summary, indent=2, default=str) + "\n"
+        for name, data in [*files.items(), ("summary.json", summary_text)]:
+            mode = "wb" if isinstance(data, bytes) else "w"
+            with open(tmp / name, mode) as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+    except OSError as exc:  # a full disk: no half-written folder stays
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise output_error(final, "output folder", exc) from None
     if final.exists():
         final.rename(old)
     tmp.rename(final)

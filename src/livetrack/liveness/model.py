@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from livetrack.errors import ModelError
+from livetrack.io.files import output_error
 
 #: Class index -> label; index 1 is the bona fide ("real") class.
 LABELS: tuple[str, str] = ("fake", "real")
@@ -117,6 +118,9 @@ class LivenessClassifier(ABC):
                                      "choose another --out")
                 shutil.rmtree(folder)
             tmp.rename(folder)
+        except OSError as exc:  # a full disk, a read-only place: nothing half-written stays
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise output_error(folder, "model folder", exc) from None
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise

@@ -2,7 +2,11 @@
 
 :class:`VideoFile` encodes frames with OpenCV (``.mp4``: mp4v, else MJPG) under
 a temporary name and moves the file into place when closed, so a reader never
-finds a half-written video under the final name.  :class:`AnnotatedVideoSink`
+finds a half-written video under the final name.  OpenCV's encoder does not
+report a failed write, so the writer watches the free space itself: when less
+than :data:`VIDEO_RESERVE_BYTES` (plus the container's index) is left, it
+finishes the file while it still can and raises :class:`OutputError`; and a
+file that does not open again when closed is removed, never moved into place.  :class:`AnnotatedVideoSink`
 draws a stack of annotator layers (:mod:`livetrack.draw`) on each frame and
 writes it.  This module implements no paper.
 """
@@ -10,6 +14,7 @@ writes it.  This module implements no paper.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,6 +33,12 @@ from livetrack.draw import (
 from livetrack.errors import OutputError
 from livetrack.io.files import Closeable, ensure_dir, output_error
 from livetrack.types import FrameResult
+
+#: Free bytes the video writer keeps on the disk: below this (plus ~64 bytes a frame
+#: for the MP4 index written at close) it finishes the video and stops the job.
+VIDEO_RESERVE_BYTES = 2 * 1024 * 1024
+#: Frames between two free-space checks.
+SPACE_CHECK_EVERY = 10
 
 
 class VideoFile(Closeable):
@@ -81,6 +92,21 @@ class VideoFile(Closeable):
             image = cv2.resize(image, self._size)
         self._writer.write(image)
         self.frames += 1
+        if self.frames % SPACE_CHECK_EVERY == 0:
+            self._check_space()
+
+    def _check_space(self) -> None:
+        """Finish the file and raise while the disk still has room for its index."""
+        try:
+            free = shutil.disk_usage(self.path.parent).free
+        except OSError:
+            return
+        if free >= VIDEO_RESERVE_BYTES + 64 * self.frames:
+            return
+        frames = self.frames
+        self.close()
+        raise OutputError(f"{self.path}: the disk is nearly full ({free // 1024} kB left); the "
+                          f"video was finished after {frames} frames; free some disk space")
 
     def _discard(self) -> None:
         if self._writer is not None:
@@ -103,6 +129,10 @@ class VideoFile(Closeable):
             w, h = self._size or (0, 0)
             raise OutputError(f"{self.path}: the video encoder wrote nothing for {w}x{h} frames; "
                               "use frames of at least 16x16 pixels or turn the video off")
+        if not _opens(tmp):
+            tmp.unlink(missing_ok=True)
+            raise OutputError(f"{self.path}: the video could not be finished (is the disk "
+                              "full?); free some disk space or turn the video off")
         try:
             os.chmod(tmp, 0o644)
             os.replace(tmp, self.path)
@@ -110,6 +140,15 @@ class VideoFile(Closeable):
             tmp.unlink(missing_ok=True)
             raise output_error(self.path, "video", exc) from None
 
+
+
+def _opens(path: Path) -> bool:
+    """Whether OpenCV reads a first frame of the finished file (its index was written)."""
+    cap = cv2.VideoCapture(str(path))
+    try:
+        return cap.isOpened() and cap.read()[0]
+    finally:
+        cap.release()
 
 
 class AnnotatedVideoSink:

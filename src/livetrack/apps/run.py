@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +43,7 @@ from livetrack.pipeline import Pipeline
 
 # the tracker parameters `run` sets for motion blobs (``--param tracker.NAME=...`` overrides)
 from livetrack.track.config import MOTION_TRACKER_PARAMS
-from livetrack.types import Detections, FrameResult, TrackState
+from livetrack.types import Detections, FrameResult, Tracks, TrackState
 
 #: the scene ``livetrack run`` uses without a SOURCE: 5 objects, one hides behind a pillar,
 #: one leaves the image and comes back
@@ -456,11 +456,7 @@ def track_detections(
         Unknown tracker or parameter, malformed detection line (named), or an
         output that cannot be written; nothing is written then.
     """
-    import time
-
-    import numpy as np
-
-    from livetrack.io.mot import read_mot_detections, track_rows, write_mot_tracks
+    from livetrack.io.mot import UnsortedFramesError
 
     trackers, default_tracker = _trackers()
     name = tracker or default_tracker
@@ -470,43 +466,110 @@ def track_detections(
     trk_params = dict(params or {})
     if size is not None and "frame_size" in tracker_parameter_names(name):
         trk_params.setdefault("frame_size", tuple(size))
-    trk = trackers.build(name, **trk_params)
+    trackers.build(name, **trk_params)  # a bad tracker or parameter fails before any reading
+    if frames is not None and frames < 0:
+        raise ConfigError(f"--frames {frames}: must be >= 0")
     ensure_dir(out_path.parent, "output folder of the tracks file")
-    dets = read_mot_detections(det_path)
-    n = frames if frames is not None else seq_length or max(dets, default=0)
-    if n < 0:
-        raise ConfigError(f"--frames {n}: must be >= 0")
-    rows: list[tuple[int, int, float, float, float, float, float]] = []
-    n_det = 0
-    elapsed = 0.0
-    empty = Detections.empty()
-    reported = (TrackState.TRACKING, TrackState.RECOVERY)
-    # work in proportion to the frames that hold detections, not to the largest frame
-    # number: once the tracker holds no live track, the empty frames up to the next
-    # detection change nothing and are skipped
-    with_dets = sorted(f for f in dets if 1 <= f <= n)
-    f = updates = 1
-    while f <= n:
-        d = dets.get(f, empty)
-        n_det += len(d)
-        t0 = time.perf_counter()
-        tracks = trk.update(d)
-        elapsed += time.perf_counter() - t0
-        updates += 1
-        rows.extend(track_rows(f, [t for t in tracks if t.state in reported]))
-        if not len(d) and hasattr(trk, "__len__") and len(trk) == 0:
-            f = _next_at_or_after(with_dets, f + 1, n + 1)
-            continue
-        f += 1
-    table = np.asarray(rows, np.float64).reshape(-1, 7)
-    if offline:
-        from livetrack.track.offline import postprocess
+    n = frames if frames is not None else seq_length
+    try:
+        return _track_detection_stream(det_path, out_path, trackers.build(name, **trk_params),
+                                       name, n, offline, streaming=True)
+    except UnsortedFramesError:  # a file out of frame order is read whole instead
+        return _track_detection_stream(det_path, out_path, trackers.build(name, **trk_params),
+                                       name, n, offline, streaming=False)
 
-        table = postprocess(table)
-    write_mot_tracks(out_path, table)
-    return {"tracker": name, "frames": n, "detections": n_det,
-            "tracks": len(np.unique(table[:, 1])), "rows": len(table),
-            "updates_per_s": round((updates - 1) / elapsed, 1) if elapsed > 0 else 0.0,
+
+def _track_detection_stream(det_path: Path, out_path: Path, trk: Any, name: str,
+                            n: int | None, offline: bool, *, streaming: bool) -> dict[str, Any]:
+    """Run ``trk`` over the frames of ``det_path`` (1..``n``, or up to the last frame with a
+    detection) and write the reported tracks; the work and memory follow the file's rows.
+
+    Frames come from :func:`livetrack.io.mot.iter_mot_detections` (a block of text at a time)
+    or, for a file out of frame order, from the whole file.  Once the tracker holds no live
+    track, the empty frames up to the next detection change nothing and are skipped, so a
+    frame number of 1e9 costs only its own row.  The rows go, a frame at a time, to a
+    temporary file that replaces ``out_path`` when the run is complete (with ``offline``,
+    the table is kept and post-processed first).
+    """
+    import time
+
+    import numpy as np
+
+    from livetrack.io.files import LineWriter, atomic_path
+    from livetrack.io.mot import (
+        format_mot_lines,
+        iter_mot_detections,
+        read_mot_detections,
+    )
+
+    if streaming:
+        stream: Iterator[tuple[int, Detections]] = iter_mot_detections(det_path)
+    else:
+        stream = iter(read_mot_detections(det_path).items())
+    reported_codes = Tracks.codes((TrackState.TRACKING, TrackState.RECOVERY))
+    empty = Detections.empty()
+    has_len = hasattr(trk, "__len__")
+    kept: list[np.ndarray] = []
+    counts = {"det": 0, "rows": 0, "updates": 0}
+    ids: set[int] = set()
+    elapsed = 0.0
+
+    with atomic_path(out_path, "tracks file") as tmp:
+        writer = LineWriter(tmp, "tracks file")
+
+        def step(f: int, d: Detections) -> bool:
+            """One tracker update; whether the tracker still holds a track."""
+            nonlocal elapsed
+            t0 = time.perf_counter()
+            tracks = trk.update(d)
+            elapsed += time.perf_counter() - t0
+            counts["updates"] += 1
+            counts["det"] += len(d)
+            tracks = Tracks.coerce(tracks)
+            live = tracks[np.isin(tracks.state, reported_codes)]
+            if len(live):
+                xyxy = live.xyxy.astype(np.float64)  # w, h in float64, as track_rows has them
+                rows = np.column_stack([np.full(len(live), float(f)), live.id.astype(np.float64),
+                                        xyxy[:, :2], xyxy[:, 2:] - xyxy[:, :2],
+                                        live.score.astype(np.float64)])
+                rows = rows[np.argsort(rows[:, 1], kind="stable")]
+                ids.update(int(i) for i in rows[:, 1])
+                counts["rows"] += len(rows)
+                if offline:
+                    kept.append(rows)
+                else:
+                    writer.write_lines(format_mot_lines(rows))
+            return not has_len or len(trk) > 0
+
+        f = 1  # the next frame to give the tracker
+        last = 0
+        try:
+            for frame, d in stream:
+                if n is not None and frame > n:
+                    break
+                while f < frame:  # empty frames, while a track is alive to coast
+                    alive = step(f, empty)
+                    f += 1
+                    if not alive:
+                        f = frame
+                step(frame, d)
+                f, last = frame + 1, frame
+            end = n if n is not None else last
+            while f <= end and step(f, empty):
+                f += 1
+            if offline:
+                from livetrack.track.offline import postprocess
+
+                table = postprocess(np.concatenate(kept) if kept else np.zeros((0, 7)))
+                table = table[np.lexsort((table[:, 1], table[:, 0]))] if len(table) else table
+                writer.write_lines(format_mot_lines(table))
+                counts["rows"] = len(table)
+                ids = set(np.unique(table[:, 1]).astype(int).tolist())
+        finally:
+            writer.close()
+    return {"tracker": name, "frames": end, "detections": counts["det"],
+            "tracks": len(ids), "rows": counts["rows"],
+            "updates_per_s": round(counts["updates"] / elapsed, 1) if elapsed > 0 else 0.0,
             "out": str(out_path)}
 
 

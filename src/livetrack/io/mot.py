@@ -146,21 +146,31 @@ class MotSequence:
 # --------------------------------------------------------------------------- parsing
 
 
-def _parse(path: str | Path, kind: str) -> np.ndarray:
-    """Validated ``(N, 7)`` float64 rows ``frame, id, x, y, w, h, conf`` of one file."""
-    p = Path(path)
+#: Lines of text read and parsed at once: memory stays bounded by a block, not the file.
+BLOCK_BYTES = 4 << 20
+#: Largest coordinate or size (pixels) a row may hold; beyond it the file is not a MOT file.
+MAX_COORDINATE = 1e7
+
+
+def _open_text(p: Path, kind: str):  # noqa: ANN202 - a text file object
     try:
-        text = p.read_text()
+        if p.is_dir():
+            raise IsADirectoryError(21, "it is a folder")
+        return open(p, encoding="utf-8", newline=None)
     except FileNotFoundError:
         raise DatasetError(f"{p}: no such MOTChallenge {kind} file; check the path") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise DatasetError(
-            f"{p}: cannot read the {kind} file ({exc}); pass a MOTChallenge text file"
+            f"{p}: cannot read the {kind} file ({exc.strerror or exc}); "
+            "pass a MOTChallenge text file"
         ) from None
+
+
+def _parse_lines_slowly(p: Path, kind: str, lines: list[str], first: int) -> np.ndarray:
+    """Per-line parse of a block the fast parser refused: the error names the line."""
     fix = _FIX[kind]
     vals: list[list[float]] = []
-    linenos: list[int] = []
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in enumerate(lines, first):
         s = line.strip()
         if not s:
             continue
@@ -171,26 +181,69 @@ def _parse(path: str | Path, kind: str) -> np.ndarray:
             vals.append([float(f) for f in fields[:7]])
         except ValueError:
             raise DatasetError(f"{p}:{lineno}: non-numeric field in {s[:60]!r}; {fix}") from None
-        linenos.append(lineno)
-    rows = np.array(vals, np.float64).reshape(-1, 7)
-    checks = (
-        (~np.isfinite(rows).all(axis=1), "a non-finite value"),
-        (
-            (rows[:, 0] < 1) | (rows[:, 0] != np.round(rows[:, 0])),
-            "a frame that is not an integer >= 1",
-        ),
-        ((rows[:, 4] < 0) | (rows[:, 5] < 0), "a negative box width or height"),
-        (
-            (rows[:, 1] != np.round(rows[:, 1])) | ((rows[:, 1] < 0) & (kind != "detections")),
-            "an id that is not an integer >= 0",
-        ),
-    )
+    return np.array(vals, np.float64).reshape(-1, 7)
+
+
+def _parse_block(p: Path, kind: str, lines: list[str], first: int) -> np.ndarray:
+    """Validated ``(N, 7)`` rows of one block of lines; ``first`` is its first line number."""
+    sample = next((line for line in lines if line.strip()), "")
+    rows = None
+    if sample:
+        try:  # numpy's C parser: about 25 MB/s here, against ~4 MB/s line by line
+            rows = np.loadtxt(lines, dtype=np.float64, delimiter="," if "," in sample else None,
+                              usecols=range(7), ndmin=2, comments=None)
+        except ValueError:
+            rows = None
+    if rows is None:
+        rows = _parse_lines_slowly(p, kind, lines, first)
+    if not len(rows):
+        return rows
+    with np.errstate(invalid="ignore"):
+        checks = (
+            (~np.isfinite(rows).all(axis=1), "a non-finite value"),
+            ((rows[:, 0] < 1) | (rows[:, 0] != np.round(rows[:, 0])),
+             "a frame that is not an integer >= 1"),
+            ((rows[:, 4] < 0) | (rows[:, 5] < 0), "a negative box width or height"),
+            ((np.abs(rows[:, 2:6]) > MAX_COORDINATE).any(axis=1),
+             f"a coordinate beyond +-{MAX_COORDINATE:g} pixels"),
+            ((rows[:, 1] != np.round(rows[:, 1])) | ((rows[:, 1] < 0) & (kind != "detections")),
+             "an id that is not an integer >= 0"),
+        )
     for bad, what in checks:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            line = text.splitlines()[linenos[i] - 1].strip()
-            raise DatasetError(f"{p}:{linenos[i]}: {what} in {line[:60]!r}; {fix}")
+            filled = [n for n, line in enumerate(lines) if line.strip()]
+            line = lines[filled[i]].strip()
+            raise DatasetError(f"{p}:{first + filled[i]}: {what} in {line[:60]!r}; {_FIX[kind]}")
     return rows
+
+
+def _iter_blocks(path: str | Path, kind: str) -> Iterator[np.ndarray]:
+    """Validated rows of a MOTChallenge file, a block of about :data:`BLOCK_BYTES` at a time."""
+    p = Path(path)
+    with _open_text(p, kind) as f:
+        first = 1
+        while True:
+            try:
+                lines = f.readlines(BLOCK_BYTES)
+            except UnicodeDecodeError as exc:
+                raise DatasetError(
+                    f"{p}: is not UTF-8 text (byte {exc.start} of a block from line {first}); "
+                    f"{_FIX[kind]}"
+                ) from None
+            except OSError as exc:
+                raise DatasetError(f"{p}: cannot read the {kind} file ({exc.strerror or exc})"
+                                   ) from None
+            if not lines:
+                return
+            yield _parse_block(p, kind, lines, first)
+            first += len(lines)
+
+
+def _parse(path: str | Path, kind: str) -> np.ndarray:
+    """Validated ``(N, 7)`` float64 rows ``frame, id, x, y, w, h, conf`` of one file."""
+    blocks = list(_iter_blocks(path, kind))
+    return np.concatenate(blocks) if blocks else np.zeros((0, 7), np.float64)
 
 
 def read_mot_rows(path: str | Path, *, kind: str = "tracks") -> np.ndarray:
@@ -278,6 +331,64 @@ def read_mot_detections(
         n = len(chunk)
         out[frame] = Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32), np.zeros(n, np.int32))
     return out
+
+
+class UnsortedFramesError(DatasetError):
+    """A detection file whose frames are not in ascending order cannot be streamed."""
+
+
+def iter_mot_detections(
+    path: str | Path, *, min_score: float | None = None
+) -> Iterator[tuple[int, Detections]]:
+    """Stream a frame-ordered MOTChallenge detection file, one frame at a time.
+
+    Memory stays bounded by one block of :data:`BLOCK_BYTES` of text whatever
+    the file's size.  MOTChallenge files are written in frame order; a file
+    that is not raises :class:`UnsortedFramesError` when the first frame out of
+    order is met (read it whole with :func:`read_mot_detections` instead).
+
+    Yields
+    ------
+    (int, Detections)
+        Ascending 1-based frames that hold detections, as in
+        :func:`read_mot_detections`.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "det.txt"
+    >>> _ = f.write_text("1,-1,10,20,30,40,0.9\\n3,-1,0,0,5,5,0.5\\n3,-1,1,1,5,5,0.7\\n")
+    >>> [(k, len(d)) for k, d in iter_mot_detections(f)]
+    [(1, 1), (3, 2)]
+    """
+    pending: np.ndarray | None = None
+    emitted = 0  # the last frame yielded
+
+    def emit(chunk: np.ndarray) -> tuple[int, Detections]:
+        n = len(chunk)
+        return int(chunk[0, 0]), Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32),
+                                            np.zeros(n, np.int32))
+
+    for rows in _iter_blocks(path, "detections"):
+        if min_score is not None:
+            rows = rows[rows[:, 6] >= min_score]
+        if not len(rows):
+            continue
+        if pending is not None:
+            rows = np.concatenate([pending, rows])
+        frames = rows[:, 0]
+        if (np.diff(frames) < 0).any() or frames[0] <= emitted:
+            raise UnsortedFramesError(f"{path}: frames are not in ascending order; "
+                                      "read it whole with read_mot_detections")
+        cuts = np.flatnonzero(np.diff(frames)) + 1
+        chunks = np.split(rows, cuts)
+        pending = chunks.pop()  # the last frame may go on in the next block
+        for chunk in chunks:
+            yield emit(chunk)
+        if chunks:
+            emitted = int(chunks[-1][0, 0])
+    if pending is not None:
+        yield emit(pending)
 
 
 def _read_boxes(
@@ -406,7 +517,14 @@ def mot_rows_array(rows: Iterable[Sequence[float]] | np.ndarray, where: str = "r
     return arr
 
 
-def _lines(arr: np.ndarray) -> list[str]:
+def format_mot_lines(arr: np.ndarray) -> list[str]:
+    """``frame,id,x,y,w,h,score,-1,-1,-1`` lines (no newline) of ``(N, >=7)`` rows.
+
+    Examples
+    --------
+    >>> format_mot_lines(np.array([[1, 2, 0.5, 1, 10, 20, 0.25]]))
+    ['1,2,0.500,1.000,10.000,20.000,0.25,-1,-1,-1']
+    """
     return [
         f"{int(r[0])},{int(r[1])},{r[2]:.3f},{r[3]:.3f},{r[4]:.3f},{r[5]:.3f},{r[6]:.6g},-1,-1,-1"
         for r in arr.tolist()
@@ -441,7 +559,7 @@ def write_mot_tracks(path: str | Path, rows: Iterable[Sequence[float]] | np.ndar
     arr = mot_rows_array(rows, f"writing {p}")
     if len(arr):
         arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
-    text = "".join(line + "\n" for line in _lines(arr))
+    text = "".join(line + "\n" for line in format_mot_lines(arr))
     with atomic_path(p, "tracks file") as tmp, open(tmp, "w") as f:
         f.write(text)
         f.flush()
@@ -493,7 +611,7 @@ class MotTrackWriter(Closeable):
         arr = mot_rows_array(rows, f"writing {self.path}")
         if not len(arr):
             return
-        self._writer.write_lines(_lines(arr))
+        self._writer.write_lines(format_mot_lines(arr))
         self.rows_written += len(arr)
         self.last_frame = max(self.last_frame, int(arr[:, 0].max()))
 

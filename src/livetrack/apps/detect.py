@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from livetrack.apps.job import frame_total, run_job
+from livetrack.apps.progress import warn
 from livetrack.detect.color import ColorRuleDetector
 from livetrack.detect.motion import MotionDetector
 from livetrack.detect.scaled import parse_detect_size
@@ -60,6 +61,7 @@ def run_detect(
     colors: str | Path | None = None,
     video: bool = True,
     detect_size: tuple[int, int] | int | None = None,
+    reconnect: str | None = None,
 ) -> DetectSummary:
     """Detect moving objects in ``source`` and write ``annotated.mp4``, ``masks/`` and ``summary.json``.
 
@@ -92,6 +94,11 @@ def run_detect(
     detect_size : (int, int) or int, optional
         Run the detector at this working resolution (or height); boxes, the
         video and the masks stay at full resolution.
+    reconnect : str, optional
+        What the source does when it ends or drops: ``"auto"``, ``"always"`` or
+        ``"never"`` (see :mod:`livetrack.io.stream`); default that of
+        :func:`~livetrack.io.sources.open_source`.  Drops and reconnections are
+        printed as ``livetrack: warning: ...`` lines on stderr.
     """
     out = ensure_dir(out_dir)
     detect_size = parse_detect_size(detect_size)
@@ -106,7 +113,7 @@ def run_detect(
         )
         detector = MotionDetector(model)
     paths = {"video": out / "annotated.mp4", "masks": out / "masks"}
-    with open_source(source) as src:
+    with open_source(source, reconnect=reconnect, on_notice=warn) as src:
         sinks: list[Any] = []
         try:
             if save_masks:
@@ -156,6 +163,7 @@ def command(args: argparse.Namespace) -> int:
         colors=args.colors,
         video=not args.no_video,
         detect_size=args.detect_size,
+        reconnect=getattr(args, "reconnect", None),
     )
     print(f"{s.frames} frames, {s.detections} detections, {s.model_fps:.0f} fps (model {s.method})")
     if s.video:

@@ -42,7 +42,7 @@ def face_detector_from(args: argparse.Namespace):
 
 
 def gather_command(args: argparse.Namespace) -> int:
-    from livetrack.apps.progress import frame_bar
+    from livetrack.apps.progress import frame_bar, warn
     from livetrack.liveness.gather import gather_faces
 
     detector = face_detector_from(args)
@@ -53,7 +53,8 @@ def gather_command(args: argparse.Namespace) -> int:
 
         s = gather_faces(args.source, args.out, args.label, skip=args.skip,
                          confidence=args.confidence, detector=detector, start=args.start,
-                         end=args.end, margin=args.margin, max_crops=args.max_crops, on_frame=tick)
+                         end=args.end, margin=args.margin, max_crops=args.max_crops, on_frame=tick,
+                         reconnect=getattr(args, "reconnect", None), on_notice=warn)
     print(f"{s.written} {s.label} face crops written to {s.folder} "
           f"({s.examined} of {s.frames} frames examined, face detector {detector.name})")
     if s.error:
@@ -243,15 +244,18 @@ def run_liveness(
     save_video: bool = True,
     progress: bool = False,
     detect_size: tuple[int, int] | int | None = None,
+    reconnect: str | None = None,
 ) -> RunSummary:
     """Run the liveness monitor over ``source`` (see :class:`LivenessMonitor`).
 
     ``face_mesh``: a Face Mesh model path, ``None`` for the default one when it
     is found (blinks are skipped when it is not), or ``False`` to skip blinks.
     ``fps`` in the result counts face detection, tracking and judging (not
-    decoding or writing the video).
+    decoding or writing the video).  ``reconnect``: what the source does when it
+    ends or drops (``"auto"``, ``"always"``, ``"never"``; see :mod:`livetrack.io.stream`).
     """
     from livetrack.apps.job import frame_total, run_job
+    from livetrack.apps.progress import warn
     from livetrack.detect.faces import build_face_detector
     from livetrack.detect.scaled import parse_detect_size
     from livetrack.draw import LabelAnnotator
@@ -271,7 +275,7 @@ def run_liveness(
         if path is not None:
             mesh = FaceMesh(path)
     detector = face_detector or build_face_detector("auto")
-    with open_source(source) as src:
+    with open_source(source, reconnect=reconnect, on_notice=warn) as src:
         monitor = LivenessMonitor(classifier, detector, face_mesh=mesh, window=window,
                                   fps=src.fps, min_frames=min_frames, confidence=confidence)
         sinks: list[Any] = []
@@ -322,7 +326,8 @@ def run_command(args: argparse.Namespace) -> int:
                      confidence=args.confidence, window=args.window, min_frames=args.min_frames,
                      max_frames=args.max_frames, save_video=not args.no_video,
                      progress=not args.quiet and not args.json,
-                     detect_size=getattr(args, "detect_size", None))
+                     detect_size=getattr(args, "detect_size", None),
+                     reconnect=getattr(args, "reconnect", None))
     if args.json:
         print(json.dumps(asdict(s)))
         return 0

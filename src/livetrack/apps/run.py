@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from livetrack.apps.job import frame_total, run_job
+from livetrack.apps.progress import warn
 from livetrack.detect.motion import MotionDetector
 from livetrack.detect.scaled import parse_detect_size
 from livetrack.draw import CaptionAnnotator, DetectionAnnotator, TrackAnnotator
@@ -207,6 +208,7 @@ def run_track(
     on_frame: Callable[[FrameResult], None] | None = None,
     frame_range: tuple[int, int | None] | None = None,
     finish: bool = True,
+    reconnect: str | None = None,
 ) -> RunSummary:
     """Detect and track moving objects in ``source``; write the outputs into ``out_dir``.
 
@@ -255,6 +257,11 @@ def run_track(
     finish : bool
         End the open tracks (``track_ended``) and the analytics' open events when
         the source ends (default).  ``False`` for a segment that another continues.
+    reconnect : str, optional
+        What the source does when it ends or drops: ``"auto"``, ``"always"`` or
+        ``"never"`` (see :mod:`livetrack.io.stream`); default that of
+        :func:`~livetrack.io.sources.open_source`.  Drops and reconnections are
+        printed as ``livetrack: warning: ...`` lines on stderr.
 
     Returns
     -------
@@ -316,7 +323,7 @@ def run_track(
     meta = {"source": str(spec), "camera": camera_id, "detector": detector, "tracker": tracker,
             "params": {"detector": det_params, "tracker": trk_params, "blobs": blob_params},
             "detect_size": detect_size, "db": None, "out": str(out)}
-    opened = open_source(spec, fps=cam.fps if cam else None)
+    opened = open_source(spec, fps=cam.fps if cam else None, reconnect=reconnect, on_notice=warn)
     if frame_range is not None:
         from livetrack.io.frame_range import FrameRange
 
@@ -376,6 +383,7 @@ def command(args: argparse.Namespace) -> int:
         camera=getattr(args, "camera", None),
         db=getattr(args, "db", None),
         store=not getattr(args, "no_db", False),
+        reconnect=getattr(args, "reconnect", None),
     )
     counts = ", ".join(f"{k.removeprefix('track_')} {v}" for k, v in s.events.items()) or "none"
     print(f"{s.frames} frames, {s.detections} detections, {s.tracks} tracks, {s.fps:.0f} fps "

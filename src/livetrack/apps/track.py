@@ -100,6 +100,7 @@ def run_track(
     save_video: bool = True,
     progress: bool = True,
     detect_size: tuple[int, int] | int | None = None,
+    reconnect: str | None = None,
 ) -> TrackSummary:
     """Track one target through ``source``; write ``track.mp4``, ``boxes.csv`` and the rest.
 
@@ -130,6 +131,11 @@ def run_track(
         Show a progress bar on stderr.
     detect_size : (int, int) or int, optional
         Working resolution of the motion detector (``auto`` / ``recover``).
+    reconnect : str, optional
+        What the source does when it ends or drops: ``"auto"``, ``"always"`` or
+        ``"never"`` (see :mod:`livetrack.io.stream`); default that of
+        :func:`~livetrack.io.sources.open_source`.  Drops and reconnections are
+        printed as ``livetrack: warning: ...`` lines on stderr.
 
     Returns
     -------
@@ -145,6 +151,7 @@ def run_track(
         When the source cannot be opened or the outputs cannot be written.
     """
     from livetrack.apps.job import run_job
+    from livetrack.apps.progress import warn
     from livetrack.detect.scaled import parse_detect_size
     from livetrack.draw import CaptionAnnotator, TrackAnnotator
     from livetrack.io.files import ensure_dir
@@ -179,7 +186,7 @@ def run_track(
     else:
         machine = SINGLE_TRACKERS.build(name, **params)
         mode = "init"
-    with open_source(source) as src:
+    with open_source(source, reconnect=reconnect, on_notice=warn) as src:
         first = src.read()
         if first is None:
             raise ConfigError(f"{source}: the source gave no frame; nothing to track")
@@ -242,6 +249,7 @@ def command(args: argparse.Namespace) -> int:
         save_video=not getattr(args, "no_video", False),
         progress=not getattr(args, "quiet", False),
         detect_size=getattr(args, "detect_size", None),
+        reconnect=getattr(args, "reconnect", None),
     )
     print(f"{s.frames} frames, target found in {s.ok_frames}, {s.tracker_fps:.0f} fps "
           f"(tracker {s.tracker}, {s.mode})")

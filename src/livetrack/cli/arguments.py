@@ -26,6 +26,9 @@ from livetrack.track.single.registry import DEFAULT_SINGLE_TRACKER, SINGLE_TRACK
 #: ``livetrack run --out`` default: ``livetrack.apps.run.DEFAULT_OUT``, spelt here because that
 #: module imports numpy
 RUN_OUT = "livetrack_run"
+#: ``--reconnect`` choices: ``livetrack.io.frame_source.RECONNECT_MODES``, spelt here because
+#: that module imports OpenCV
+RECONNECT = ("auto", "always", "never")
 
 
 def _names(registry: Registry) -> str:
@@ -68,6 +71,15 @@ def _face_options(p: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- main jobs
 
 
+def _reconnect_option(p: argparse.ArgumentParser) -> None:
+    """``--reconnect never|always|auto``: what a source does when it ends or drops."""
+    p.add_argument("--reconnect", choices=RECONNECT, default="auto",
+                   help="when the source ends or drops: auto (default) ends a finite file (also "
+                        "one served over HTTP) and reconnects a live stream or camera with "
+                        "backoff; always reopens on any end (a file loops); never ends the "
+                        "run at the first end or drop")
+
+
 def _detect_size_option(p: argparse.ArgumentParser, what: str = "the detector") -> None:
     p.add_argument("--detect-size", metavar="WxH|H",
                    help=f"run {what} on a downscaled copy of each frame (e.g. 320x180, or a "
@@ -97,6 +109,7 @@ def add_detect_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
     p.add_argument("--out", default="livetrack_out", help="output folder (default: ./livetrack_out)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
+    _reconnect_option(p)
     p.add_argument("--no-masks", action="store_true", help="do not write per-frame mask PNGs")
     p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
     _detect_size_option(p)
@@ -127,6 +140,7 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
                         "events.sqlite in the output folder, or the deployment's output.db)")
     p.add_argument("--no-db", action="store_true", help="do not write the event store")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
+    _reconnect_option(p)
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
                         "(repeatable)")
@@ -236,6 +250,7 @@ def add_track_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="livetrack_track",
                    help="output folder (default: ./livetrack_track)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
+    _reconnect_option(p)
     p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
     _detect_size_option(p, "the motion detector of --auto/--recover")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -355,6 +370,7 @@ def add_liveness_gather_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--margin", type=float, default=0.0,
                    help="enlarge each face box by this fraction per side (default: 0)")
     p.add_argument("--max-crops", type=int, help="stop after writing N crops")
+    _reconnect_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _face_options(p)
 
@@ -398,6 +414,7 @@ def add_liveness_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-frames", type=int, default=10,
                    help="frames before a track is judged (default: 10)")
     p.add_argument("--max-frames", type=int, help="stop after N frames")
+    _reconnect_option(p)
     p.add_argument("--no-video", action="store_true", help="events only")
     _detect_size_option(p, "the face detector")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

@@ -3,8 +3,9 @@
 One job: define :class:`FrameSource` (an iterable, closeable context manager of
 :class:`livetrack.types.Frame` objects holding ``H x W x 3`` uint8 BGR images),
 the colour conversion every reader applies (:func:`to_bgr`), the frame-rate
-sanity check (:func:`sane_fps`) and the reconnection schedule of network
-streams (:class:`Backoff`).  File and folder readers live in
+sanity check (:func:`sane_fps`), the reconnection schedule of network
+streams (:class:`Backoff`) and the reconnection policies (:data:`RECONNECT_MODES`,
+:func:`reconnect_mode`).  File and folder readers live in
 :mod:`livetrack.io.sources`, live readers in :mod:`livetrack.io.stream`; both
 import this module and neither imports the other at module level.
 
@@ -24,10 +25,16 @@ from types import TracebackType
 import cv2
 import numpy as np
 
+from livetrack.errors import ConfigError
 from livetrack.types import Frame
 
 #: frame rate reported when a source does not know its own
 DEFAULT_FPS = 25.0
+
+#: what a live reader does when its capture ends or drops (``--reconnect``): ``auto`` ends
+#: a finite file at its end and reconnects a live stream; ``always`` reopens on any end (a
+#: finite file loops); ``never`` ends at the first end or drop
+RECONNECT_MODES = ("auto", "always", "never")
 
 
 def to_bgr(image: np.ndarray) -> np.ndarray:
@@ -66,6 +73,37 @@ def to_bgr(image: np.ndarray) -> np.ndarray:
 def sane_fps(value: float) -> float | None:
     """``value`` when it is a plausible frame rate, else ``None``."""
     return float(value) if math.isfinite(value) and 0.0 < value <= 1000.0 else None
+
+
+def reconnect_mode(value: bool | str | None, default: str = "auto") -> str:
+    """The reconnection policy ``value`` stands for, one of :data:`RECONNECT_MODES`.
+
+    Parameters
+    ----------
+    value : bool, str or None
+        A mode name; ``True`` and ``False``, the older spellings, mean ``"always"``
+        and ``"never"``; ``None`` means ``default``.
+    default : str
+        The mode of ``None``.
+
+    Raises
+    ------
+    ConfigError
+        When ``value`` is none of these.
+
+    Examples
+    --------
+    >>> reconnect_mode(None), reconnect_mode(True), reconnect_mode(" Never ")
+    ('auto', 'always', 'never')
+    """
+    if value is None:
+        value = default
+    if isinstance(value, bool):
+        return "always" if value else "never"
+    mode = value.strip().lower() if isinstance(value, str) else value
+    if mode not in RECONNECT_MODES:
+        raise ConfigError(f"reconnect {value!r}: unknown policy; use one of {', '.join(RECONNECT_MODES)}")
+    return mode
 
 
 @dataclass(frozen=True)
@@ -110,6 +148,15 @@ class Backoff:
         if self.timeout is None and self.max_attempts is None:
             raise ValueError("Backoff: set timeout or max_attempts, otherwise it never gives up")
 
+    def describe(self) -> str:
+        """The schedule in words, e.g. ``"waits 0.5 s doubling to 8 s, gives up after 30 s"``."""
+        grow = "doubling" if self.factor == 2 else f"times {self.factor:g}"
+        text = f"waits {self.initial:g} s {grow} to {self.max_delay:g} s, gives up after "
+        limits = [f"{self.timeout:g} s"] if self.timeout is not None else []
+        if self.max_attempts is not None:
+            limits.append(f"{self.max_attempts} tries")
+        return text + " or ".join(limits)
+
     def delays(self) -> list[float]:
         """The planned waits before each try, cut where the limits stop it (without open time)."""
         out: list[float] = []
@@ -142,7 +189,8 @@ class FrameSource(ABC):
         Number of frames; ``None`` for live sources.  For video files this is
         the container's figure until the end is reached, then the exact count.
     is_live : bool
-        ``True`` for cameras and network streams (frames may be dropped).
+        ``True`` for cameras and live network streams (frames may be dropped);
+        ``False`` for a finite file read over the network (see :mod:`livetrack.io.stream`).
     error : str or None
         Why the source ended early, when it did (see the module notes).
     """
@@ -187,4 +235,5 @@ class FrameSource(ABC):
         )
 
 
-__all__ = ["DEFAULT_FPS", "Backoff", "FrameSource", "sane_fps", "to_bgr"]
+__all__ = ["DEFAULT_FPS", "RECONNECT_MODES", "Backoff", "FrameSource", "reconnect_mode", "sane_fps",
+           "to_bgr"]

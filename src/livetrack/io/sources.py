@@ -9,7 +9,8 @@ Spec kinds understood by :func:`open_source`:
 ``0``, ``"0"``                  camera index (``cv2.VideoCapture(int)``), live
 ``"clip.avi"``                  video file (any container FFmpeg reads)
 ``"rtsp://..."``, ``"http://"``  network stream (``rtsp``, ``rtsps``, ``rtmp``,
-                                ``http``, ``https``), live, reconnects when dropped
+                                ``http``, ``https``): live, or finite when FFmpeg
+                                announces a length (a file served over HTTP)
 ``"frames/"``                   folder of images (``.jpg .jpeg .png .bmp .tif
                                 .tiff``), natural sort order; a CDnet sequence
                                 folder holding ``input/`` also works
@@ -28,9 +29,16 @@ line naming the input and the fix.  An image inside a folder that cannot be
 decoded raises :class:`SourceError` when it is reached.  A video that decodes
 some frames and then fails yields the good frames, then ends cleanly with
 ``source.error`` set to the message (pass ``strict=True`` to raise instead).
-A network stream that drops is reopened with exponential backoff
-(:class:`Backoff`); when that gives up, ``read()`` raises :class:`SourceError`
-naming the URL.  Live readers are in :mod:`livetrack.io.stream`.
+What a network source does when it ends or drops is its ``reconnect`` policy
+(``--reconnect`` of the commands; the default ``"auto"``): a finite file served
+over the network (FFmpeg announces its frame count) ends at its end like a
+local file; a live stream that drops or stalls, and a finite file cut short,
+are reopened with exponential backoff (:class:`Backoff`), and when that gives
+up ``read()`` raises :class:`SourceError` naming the URL.  ``"always"`` also
+reopens a finite file after its end (and loops files, folders and scenes, as
+``loop=True``); ``"never"`` ends at the first end or drop, with ``error`` saying
+so.  The rule for finite and live, and the policies, are in
+:mod:`livetrack.io.stream`, which holds the live readers.
 
 The base class and shared helpers are in :mod:`livetrack.io.frame_source`;
 this module implements no paper.
@@ -42,7 +50,7 @@ import dataclasses
 import glob
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +58,14 @@ import cv2
 import numpy as np
 
 from livetrack.errors import ConfigError, SourceError
-from livetrack.io.frame_source import DEFAULT_FPS, Backoff, FrameSource, sane_fps, to_bgr
+from livetrack.io.frame_source import (
+    DEFAULT_FPS,
+    Backoff,
+    FrameSource,
+    reconnect_mode,
+    sane_fps,
+    to_bgr,
+)
 from livetrack.textvalues import parse_value
 from livetrack.types import Frame
 
@@ -456,10 +471,11 @@ def open_source(
     fps: float | None = None,
     strict: bool = False,
     queue_size: int = 2,
-    reconnect: bool | None = None,
+    reconnect: str | bool | None = None,
     backoff: Backoff | None = None,
     open_timeout: float = 10.0,
     read_timeout: float = 10.0,
+    on_notice: Callable[[str], None] | None = None,
 ) -> FrameSource:
     """Open any frame source from one spec.
 
@@ -472,8 +488,8 @@ def open_source(
         ``http://``/``https://`` URL, or ``"synth"`` / ``"synth:key=value,..."``
         (keys are :class:`livetrack.synth.SceneConfig` fields).
     loop : bool
-        Files, folders and synthetic scenes start again after the last frame.
-        Ignored by live sources.
+        Files, folders and synthetic scenes start again after the last frame; so
+        does a finite network file (``reconnect`` then defaults to ``"always"``).
     fps : float, optional
         Frame rate to report (and base timestamps on) instead of the source's
         own; image folders have none and default to 25.  Ignored by live sources.
@@ -483,14 +499,20 @@ def open_source(
     queue_size : int
         Live sources: frames kept waiting for the reader; when full, the oldest
         is dropped (counted in ``dropped``).
-    reconnect : bool, optional
-        Live sources: reopen a dropped stream with ``backoff``.  Default: on for
-        network URLs, off for cameras.
+    reconnect : str or bool, optional
+        What a source does when it ends or drops: ``"auto"``, ``"always"`` or
+        ``"never"`` (see :mod:`livetrack.io.stream`; ``True`` / ``False`` are the
+        older spellings of ``"always"`` / ``"never"``).  Default: ``"auto"`` for
+        network URLs (``"always"`` with ``loop=True``), ``"never"`` for cameras.
+        ``"always"`` loops files, folders and synthetic scenes too.
     backoff : Backoff, optional
         Reconnection schedule (default ``Backoff()``: 0.5 s doubling to 8 s,
         give up 30 s after the drop).
     open_timeout, read_timeout : float
         Network URLs: seconds FFmpeg may wait to connect and for data.
+    on_notice : callable, optional
+        Live sources: told one line per drop and per reconnection (default: a
+        warning of the ``livetrack.io`` logger).
 
     Returns
     -------
@@ -502,6 +524,8 @@ def open_source(
     SourceError
         When the spec is unknown or the input cannot be opened (the message
         names the input and the fix).
+    ConfigError
+        When ``reconnect`` is not a known policy.
 
     Examples
     --------
@@ -511,8 +535,11 @@ def open_source(
     """
     if isinstance(spec, bool):
         raise SourceError(f"{spec!r}: a bool is not a source; {_SPEC_HELP}")
+    mode = None if reconnect is None else reconnect_mode(reconnect)
+    loop = loop or mode == "always"
+    live = {"queue_size": queue_size, "backoff": backoff, "on_notice": on_notice}
     if isinstance(spec, int):
-        return _open_camera_source(spec, queue_size=queue_size, reconnect=reconnect, backoff=backoff)
+        return _open_camera_source(spec, reconnect=mode, **live)
     if isinstance(spec, os.PathLike):
         return _open_path(os.fspath(spec), loop=loop, fps=fps, strict=strict)
     if not isinstance(spec, str):
@@ -521,7 +548,7 @@ def open_source(
     if not text:
         raise SourceError(f"{spec!r}: empty source spec; {_SPEC_HELP}")
     if text.isdigit():
-        return _open_camera_source(int(text), queue_size=queue_size, reconnect=reconnect, backoff=backoff)
+        return _open_camera_source(int(text), reconnect=mode, **live)
     if text == "synth" or text.startswith("synth:"):
         return _open_synth(text, loop=loop, fps=fps)
     scheme, sep, _ = text.partition("://")
@@ -531,11 +558,10 @@ def open_source(
 
             return open_network_stream(
                 text,
-                queue_size=queue_size,
-                reconnect=True if reconnect is None else reconnect,
-                backoff=backoff,
+                reconnect=mode or ("always" if loop else "auto"),
                 open_timeout=open_timeout,
                 read_timeout=read_timeout,
+                **live,
             )
         if scheme.lower() != "file":
             raise SourceError(
@@ -546,11 +572,17 @@ def open_source(
 
 
 def _open_camera_source(
-    index: int, *, queue_size: int, reconnect: bool | None, backoff: Backoff | None
+    index: int,
+    *,
+    queue_size: int,
+    reconnect: str | None,
+    backoff: Backoff | None,
+    on_notice: Callable[[str], None] | None,
 ) -> FrameSource:
     from livetrack.io.stream import open_camera
 
-    return open_camera(index, queue_size=queue_size, reconnect=bool(reconnect), backoff=backoff)
+    return open_camera(index, queue_size=queue_size, reconnect=reconnect or "never",
+                       backoff=backoff, on_notice=on_notice)
 
 
 def _open_path(text: str, *, loop: bool, fps: float | None, strict: bool) -> FrameSource:

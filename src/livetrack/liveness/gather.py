@@ -53,6 +53,8 @@ def gather_faces(
     margin: float = 0.0,
     max_crops: int | None = None,
     on_frame: Callable[[int, int], None] | None = None,
+    reconnect: str | None = None,
+    on_notice: Callable[[str], None] | None = None,
 ) -> GatherSummary:
     """Write the largest face of every ``skip``-th frame of ``source`` as a PNG.
 
@@ -81,6 +83,11 @@ def gather_faces(
         Stop after writing this many crops.
     on_frame : callable, optional
         Called as ``on_frame(frame_index, written_so_far)`` after each frame.
+    reconnect : str, optional
+        What the source does when it ends or drops (``"auto"``, ``"always"``,
+        ``"never"``; see :mod:`livetrack.io.stream`).
+    on_notice : callable, optional
+        Told one line per drop and reconnection of a live source.
 
     Returns
     -------
@@ -104,7 +111,7 @@ def gather_faces(
     folder = ensure_dir(Path(out_dir) / label, "crop folder")
     stem = _stem(source)
     frames = examined = written = 0
-    with open_source(source) as frames_in:
+    with open_source(source, reconnect=reconnect, on_notice=on_notice) as frames_in:
         for frame in frames_in:
             index = frame.index
             frames += 1

@@ -157,7 +157,7 @@ def _merge(item: ArchiveInput, outputs: list[TaskOutput], settings: BatchSetting
         summary = {**o.summary, "batch": marker, "host": o.host,
                    "seconds": round(_pipe_seconds(o), 3)}
         return files, summary, parse_events(o.events)
-    from livetrack.io.mot import _lines
+    from livetrack.io.mot import format_mot_lines
     segments = {t.segment.index: t.segment for t in tasks}
     parts = [SegmentPart(segments[o.segment], parse_rows(o.tracks), parse_events(o.events))
              for o in outputs]
@@ -166,7 +166,7 @@ def _merge(item: ArchiveInput, outputs: list[TaskOutput], settings: BatchSetting
 
     if len(rows):
         rows = rows[np.lexsort((rows[:, 1], rows[:, 0]))]
-    tracks_text = "".join(line + "\n" for line in _lines(rows))
+    tracks_text = "".join(line + "\n" for line in format_mot_lines(rows))
     events_text = "".join(json.dumps(e, allow_nan=False) + "\n" for e in events)
     counted = []
     for o, p in zip(outputs, parts, strict=True):

@@ -160,3 +160,79 @@ def mjpeg():
     yield make
     for s in servers:
         s.stop()
+
+
+# -- one two-node Ray cluster for the session --------------------------------------------------
+
+@pytest.fixture(scope="session")
+def ray_batch_clips(shared_data: Path) -> list[str]:
+    """What the Ray batch tests process: two synthetic scenes and one real clip."""
+    return ["synth:n_frames=120,n_objects=4,seed=11", "synth:n_frames=150,n_objects=5,seed=12",
+            str(shared_data / "videos" / "bgslibrary_video.avi")]
+
+
+@pytest.fixture(scope="session")
+def ray_session(ray_batch_clips: list[str], tmp_path_factory) -> dict:
+    """Every Ray driver of the tests, run in turn on one loopback-only two-node cluster.
+
+    Starting a cluster costs about 15 s, so the smoke test (``ray_netns_driver.py``), the
+    batch tests (``ray_batch_driver.py``) and the ``serve --ray`` tests
+    (``ray_serve_driver.py``) share one.  Returns ``{"run": RayRun, "survivors": [...],
+    "<driver>": {"rc": exit status, "out": its folder, "log": its output}}``; skips when the
+    namespace cannot be made here.
+    """
+    import shlex
+    import sys
+
+    tests = Path(__file__).resolve().parent
+    sys.path.insert(0, str(tests / "batch"))
+    from ray_netns import ray_cluster_available, run_in_ray_cluster
+
+    ok, why = ray_cluster_available()
+    if not ok:
+        pytest.skip(why)
+    root = tmp_path_factory.mktemp("ray-session")
+    clips = ray_batch_clips
+    drivers = {
+        "netns": f'"$RAY_NETNS_TEMP_DIR" > {shlex.quote(str(root / "netns" / "seen.json"))}',
+        "batch": " ".join(shlex.quote(a) for a in [str(root / "batch"), *clips]),
+        "serve": shlex.quote(str(root / "serve")),
+    }
+    lines = []
+    for name, args in drivers.items():
+        (root / name).mkdir()
+        script = tests / ("serve" if name == "serve" else "batch") / f"ray_{name}_driver.py"
+        log = shlex.quote(str(root / name / "log.txt"))
+        lines.append(f"python {shlex.quote(str(script))} {args} 2>{log}; "
+                     f"echo $? > {shlex.quote(str(root / name / 'rc'))}")
+    lines.append("exit 3")  # the script's own exit status is what comes back
+    done = run_in_ray_cluster("\n".join(lines) + "\n", timeout=900, temp_dir=root / "ray")
+    survivors = []  # processes of any namespace that still name the cluster's temp dir
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            cmd = (proc / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if done.temp_dir.encode() in cmd:
+            survivors.append(cmd.replace(b"\0", b" ").decode(errors="replace")[:200])
+    result: dict = {"run": done, "survivors": survivors}
+    for name in drivers:
+        rc = root / name / "rc"
+        result[name] = {"rc": int(rc.read_text()) if rc.is_file() else None,
+                        "out": root / name,
+                        "log": (root / name / "log.txt").read_text(errors="replace")[-4000:]}
+    return result
+
+
+@pytest.fixture(scope="session")
+def ray_driver_out(ray_session: dict):
+    """``get(name)``: the output folder of driver ``name`` of the session cluster; the test
+    fails with the driver's log when it did not finish cleanly."""
+
+    def get(name: str) -> Path:
+        d = ray_session[name]
+        assert ray_session["run"].returncode == 3, ray_session["run"].stderr[-4000:]
+        assert d["rc"] == 0, d["log"]
+        return d["out"]
+
+    return get

@@ -9,7 +9,6 @@ the ids of the uncut run.
 from __future__ import annotations
 
 import json
-import shlex
 import sys
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # tests/ has no packages
 
-from ray_netns import ray_cluster_available, run_in_ray_cluster  # noqa: E402,I001
+from ray_netns import ray_cluster_available  # noqa: E402,I001
 
 from livetrack.batch import run_batch  # noqa: E402
 from livetrack.batch.stitch import parse_rows  # noqa: E402
@@ -27,22 +26,15 @@ from livetrack.store import open_store  # noqa: E402
 _OK, _WHY = ray_cluster_available()
 pytestmark = pytest.mark.skipif(not _OK, reason=_WHY)
 
-SYNTH = ["synth:n_frames=120,n_objects=4,seed=11", "synth:n_frames=150,n_objects=5,seed=12"]
-DRIVER = Path(__file__).with_name("ray_batch_driver.py")
+@pytest.fixture(scope="module")
+def clips(ray_batch_clips: list[str]) -> list[str]:
+    return ray_batch_clips
 
 
 @pytest.fixture(scope="module")
-def clips(shared_data: Path) -> list[str]:
-    return [*SYNTH, str(shared_data / "videos" / "bgslibrary_video.avi")]
-
-
-@pytest.fixture(scope="module")
-def cluster_run(clips, tmp_path_factory) -> tuple[Path, dict]:
-    out = tmp_path_factory.mktemp("ray-batch")
-    args = " ".join(shlex.quote(a) for a in [str(out), *clips])
-    done = run_in_ray_cluster(f"python {shlex.quote(str(DRIVER))} {args}\n", timeout=400,
-                              temp_dir=out / "ray-temp")
-    assert done.returncode == 0, done.stderr[-4000:]
+def cluster_run(ray_driver_out) -> tuple[Path, dict]:
+    """The batches ``ray_batch_driver.py`` made of ``clips`` on the session's cluster."""
+    out = ray_driver_out("batch")
     return out, json.loads((out / "result.json").read_text())
 
 

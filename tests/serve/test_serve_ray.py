@@ -10,7 +10,6 @@ with its changed settings and whose events continue after the last stored frame.
 from __future__ import annotations
 
 import json
-import shlex
 import sys
 from pathlib import Path
 
@@ -18,20 +17,16 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "batch"))  # tests/ has no packages
 
-from ray_netns import ray_cluster_available, run_in_ray_cluster  # noqa: E402,I001
+from ray_netns import ray_cluster_available  # noqa: E402,I001
 
 _OK, _WHY = ray_cluster_available()
 pytestmark = pytest.mark.skipif(not _OK, reason=_WHY)
-DRIVER = Path(__file__).with_name("ray_serve_driver.py")
 
 
 @pytest.fixture(scope="module")
-def seen(tmp_path_factory) -> dict:
-    out = tmp_path_factory.mktemp("ray-serve")
-    done = run_in_ray_cluster(f"python {shlex.quote(str(DRIVER))} {shlex.quote(str(out))}\n",
-                              timeout=300, temp_dir=out / "ray-temp")
-    assert done.returncode == 0, done.stderr[-4000:]
-    return json.loads((out / "result.json").read_text())
+def seen(ray_driver_out) -> dict:
+    """What ``ray_serve_driver.py`` saw on the session's cluster (``tests/conftest.py``)."""
+    return json.loads((ray_driver_out("serve") / "result.json").read_text())
 
 
 def test_each_camera_runs_on_its_own_node_and_serves_frames(seen) -> None:

@@ -10,7 +10,9 @@
   the confusion matrix on every crop of ``DATA_DIR``.
 - ``run SOURCE --model MODEL [--out DIR]``: faces tracked, label and score drawn
   on each, per-track decisions fused with motion cues, ``spoof_detected``
-  events written to ``events.jsonl``.
+  events written to ``events.jsonl``.  ``MODEL`` is a model folder from
+  ``train``, ``minifasnet`` (MiniVision's pretrained pair,
+  :mod:`livetrack.liveness.minifasnet`) or a folder holding its ONNX files.
 """
 
 from __future__ import annotations
@@ -21,9 +23,12 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from livetrack.errors import ConfigError
+
+if TYPE_CHECKING:
+    from livetrack.liveness.model import LivenessClassifier
 
 # --------------------------------------------------------------------------- face detector options
 
@@ -188,6 +193,36 @@ def train_command(args: argparse.Namespace) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- model
+
+
+def open_classifier(model: str | Path) -> LivenessClassifier:
+    """The liveness classifier that ``--model`` names.
+
+    Parameters
+    ----------
+    model : str or Path
+        ``"minifasnet"``: MiniVision's pretrained pair from
+        :func:`~livetrack.liveness.minifasnet.default_minifasnet_dir`; a folder
+        holding ``MiniFASNetV2.onnx`` / ``MiniFASNetV1SE.onnx`` (and no
+        ``model.json``): that pair; anything else: a model folder written by
+        ``train`` (:func:`~livetrack.liveness.model.load_model`).
+
+    Raises
+    ------
+    ModelError
+        When the model cannot be found or read (one line naming the path).
+    """
+    from livetrack.liveness.minifasnet import MODEL_NAME, MiniFASNetClassifier, is_minifasnet_dir
+    from livetrack.liveness.model import MODEL_FILE, load_model
+
+    if str(model).lower() == MODEL_NAME and not Path(model).exists():
+        return MiniFASNetClassifier()
+    if is_minifasnet_dir(model) and not (Path(model) / MODEL_FILE).is_file():
+        return MiniFASNetClassifier(model)
+    return load_model(model)
+
+
 # --------------------------------------------------------------------------- eval
 
 
@@ -195,9 +230,8 @@ def evaluate_model(data_dir: str | Path, model_path: str | Path, threshold: floa
     """Score every crop of ``data_dir`` with the model at ``model_path``."""
     from livetrack.eval.liveness import liveness_scores
     from livetrack.liveness.dataset import load_crops
-    from livetrack.liveness.model import load_model
 
-    model = load_model(model_path)
+    model = open_classifier(model_path)
     data = load_crops(data_dir, require_both=False)
     return liveness_scores(data.labels, model.predict_real(data.images), threshold)
 
@@ -232,7 +266,7 @@ class RunSummary:
 
 def run_liveness(
     source: str,
-    model_path: str | Path | None,
+    model_path: str | Path | LivenessClassifier | None,
     out: str | Path | None = None,
     *,
     face_detector=None,
@@ -248,6 +282,9 @@ def run_liveness(
 ) -> RunSummary:
     """Run the liveness monitor over ``source`` (see :class:`LivenessMonitor`).
 
+    ``model_path``: what :func:`open_classifier` reads (a ``train`` model folder,
+    ``"minifasnet"``, a folder of MiniFASNet ONNX files), a classifier already
+    built, or None for the motion cues alone.
     ``face_mesh``: a Face Mesh model path, ``None`` for the default one when it
     is found (blinks are skipped when it is not), or ``False`` to skip blinks.
     ``fps`` in the result counts face detection, tracking and judging (not
@@ -263,10 +300,13 @@ def run_liveness(
     from livetrack.io.sinks import AnnotatedVideoSink, EventLog
     from livetrack.io.sources import open_source
     from livetrack.liveness.detector import LivenessMonitor
-    from livetrack.liveness.model import load_model
+    from livetrack.liveness.model import LivenessClassifier
 
     detect_size = parse_detect_size(detect_size)
-    classifier = load_model(model_path) if model_path is not None else None
+    if model_path is None or isinstance(model_path, LivenessClassifier):
+        classifier = model_path
+    else:
+        classifier = open_classifier(model_path)
     mesh = None
     if face_mesh is not False:
         from livetrack.liveness.landmarks import FaceMesh, default_face_mesh_path
@@ -301,7 +341,9 @@ def run_liveness(
 
         summary = run_job(
             pipe, summary_path=None if folder is None else folder / "summary.json",
-            meta={"source": str(source), "model": None if model_path is None else str(model_path),
+            meta={"source": str(source),
+                  "model": None if model_path is None else (
+                      repr(model_path) if classifier is model_path else str(model_path)),
                   "face_detector": monitor.faces.name, "detect_size": detect_size},
             outputs={} if folder is None else {"video": folder / "liveness.mp4",
                                                "events": folder / "events.jsonl"},

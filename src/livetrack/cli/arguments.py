@@ -395,7 +395,9 @@ def add_liveness_train_arguments(p: argparse.ArgumentParser) -> None:
 def add_liveness_eval_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack liveness eval``."""
     p.add_argument("data_dir", metavar="DATA_DIR", help="folder with real/ and/or fake/ face crops")
-    p.add_argument("--model", required=True, metavar="MODEL", help="model folder from `train`")
+    p.add_argument("--model", required=True, metavar="MODEL",
+                   help="model folder from `train`, or 'minifasnet' (scores tight crops: "
+                        "it loses the context it was trained on)")
     p.add_argument("--threshold", type=float, default=0.5, help="P(real) threshold (default: 0.5)")
     p.add_argument("--json", action="store_true",
                    help="one JSON object: accuracy, apcer, bpcer, acer, n_real, n_fake, confusion")
@@ -405,7 +407,8 @@ def add_liveness_run_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack liveness run``."""
     p.add_argument("source", metavar="SOURCE", help="video file, image folder, camera index or URL")
     p.add_argument("--model", required=True, metavar="MODEL",
-                   help="model folder from `train`, or 'none' for motion cues only")
+                   help="model folder from `train`, 'minifasnet' (MiniVision's pretrained pair, "
+                        "or PATH to a folder of its ONNX files), or 'none' for motion cues only")
     p.add_argument("--out", metavar="DIR", help="write liveness.mp4 and events.jsonl here")
     p.add_argument("--face-mesh", metavar="TFLITE",
                    help="Face Mesh model for blinks (default: $LIVETRACK_FACE_MESH or the shared data's)")

@@ -4,13 +4,14 @@ Each frame, as the three stages of a :class:`~livetrack.pipeline.Pipeline`:
 the face detector (:mod:`livetrack.detect.faces`) finds faces, the
 project's multi-object tracker (:class:`livetrack.track.multi.MultiTracker`)
 gives each face a stable id, the liveness classifier scores the face crop
-(P(real)), and the track's motion cues (:mod:`livetrack.liveness.cues`:
-optical-flow planarity, frame-to-frame variation, blinks from Face Mesh eye
-landmarks) accumulate over a window.  The per-track decision fuses the
-window's classifier scores with the cues (:func:`livetrack.liveness.cues.fuse`),
-so one bad frame does not flip the label.  A track whose decision turns to
-"fake" emits a ``spoof_detected`` event; one turning to "real" emits
-``liveness_confirmed``.
+(P(real); a context classifier such as MiniFASNet scores the frame around the
+face box instead, :func:`score_faces`), and the track's motion cues
+(:mod:`livetrack.liveness.cues`: optical-flow planarity, frame-to-frame
+variation, blinks from Face Mesh eye landmarks) accumulate over a window.
+The per-track decision fuses the window's classifier scores with the cues
+(:func:`livetrack.liveness.cues.fuse`), so one bad frame does not flip the label.
+A track whose decision turns to "fake" emits a ``spoof_detected`` event; one
+turning to "real" emits ``liveness_confirmed``.
 
 The whole-source verdict (:meth:`LivenessMonitor.verdict`) is "fake" when any
 face track that lasted ``min_frames`` frames was judged fake in most of its
@@ -83,6 +84,36 @@ class TrackVerdict:
     label: str
     votes: dict[str, int]
     mean_score: float
+
+
+def score_faces(classifier: LivenessClassifier, image: np.ndarray, boxes: np.ndarray
+                ) -> np.ndarray:
+    """P(real) of each face box of one frame.
+
+    A *context* classifier, one that defines ``predict_real_frame(image, boxes)``
+    (:class:`livetrack.liveness.minifasnet.MiniFASNetClassifier`, which looks at the
+    frame around the face), gets the whole frame and the boxes; any other classifier
+    gets the tight face crops (:func:`livetrack.detect.faces.crop_face`) through
+    :meth:`~livetrack.liveness.model.LivenessClassifier.predict_real`.
+
+    Parameters
+    ----------
+    classifier : LivenessClassifier
+        The face classifier.
+    image : np.ndarray
+        The BGR frame.
+    boxes : np.ndarray
+        ``(N, 4)`` face boxes ``x1, y1, x2, y2`` in the frame's pixels.
+
+    Returns
+    -------
+    np.ndarray
+        ``(N,)`` float64 P(real).
+    """
+    frame_scorer = getattr(classifier, "predict_real_frame", None)
+    if callable(frame_scorer):
+        return np.asarray(frame_scorer(image, boxes), np.float64).reshape(len(boxes))
+    return np.asarray(classifier.predict_real([crop_face(image, b) for b in boxes]), np.float64)
 
 
 class ConfidentFaces:
@@ -164,9 +195,9 @@ class LivenessJudge:
         faces = result.detections
         gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.ndim == 3 else image
         matched = [t for t in result.tracks if t.detection_index >= 0]
-        crops = [crop_face(image, faces.xyxy[t.detection_index]) for t in matched]
-        scores = (self.classifier.predict_real(crops) if self.classifier is not None and crops
-                  else np.full(len(crops), np.nan))
+        boxes = faces.xyxy[[t.detection_index for t in matched]].reshape(-1, 4)
+        scores = (score_faces(self.classifier, image, boxes)
+                  if self.classifier is not None and len(boxes) else np.full(len(boxes), np.nan))
         out: list[FaceLiveness] = []
         events: list[Event] = []
         for track, p_real in zip(matched, scores, strict=True):

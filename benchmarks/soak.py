@@ -211,7 +211,8 @@ def main() -> int:
     finally:
         stop.set()
         for p in procs.values():
-            p.send_signal(signal.SIGINT)
+            p.send_signal(signal.SIGTERM)  # as a service manager stops it (a script run in
+            # the background has SIGINT ignored, and its children inherit that)
         for p in procs.values():
             try:
                 p.wait(60)

@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 from livetrack.errors import ConfigError, LivetrackError
+from livetrack.params import check_fields
 
 __all__ = [
     "CameraConfig",
@@ -144,8 +145,9 @@ def build_dataclass(cls: type, table: Any, where: str, source: str,
                     extra: dict[str, Any] | None = None) -> Any:
     """An instance of dataclass ``cls`` from a TOML table, with one-line errors.
 
-    Keys must be fields of ``cls``; arrays become tuples; ``extra`` adds values
-    (e.g. the frame size).  A ``LivetrackError`` or ``TypeError`` /
+    Keys must be fields of ``cls`` and values of their kinds
+    (:func:`livetrack.params.check_fields`); arrays become tuples; ``extra`` adds
+    values (e.g. the frame size).  A ``LivetrackError`` or ``TypeError`` /
     ``ValueError`` raised by the dataclass's own validation is reported with the
     file and the section.
     """
@@ -154,6 +156,7 @@ def build_dataclass(cls: type, table: Any, where: str, source: str,
     t.check_keys([k for k in fields if not (extra and k in extra)])
     hints = typing.get_type_hints(cls) if hasattr(cls, "__annotations__") else {}
     kwargs = {k: _coerce(v, hints.get(k)) for k, v in t.data.items()}
+    check_fields(cls, kwargs, f"{source}: {where}")
     kwargs.update(extra or {})
     missing = [k for k, f in fields.items() if k not in kwargs and f.default is
                dataclasses.MISSING and f.default_factory is dataclasses.MISSING and f.init]
@@ -335,17 +338,10 @@ def load_config(path: str | Path) -> Deployment:
         A missing or unreadable file, one that is not UTF-8 or not TOML (with
         the line), or any invalid key or value (named).
     """
+    from livetrack.io.files import read_text
+
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read the deployment file ({exc.strerror or exc}); "
-                          "check the path") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{p}: is not UTF-8 text (byte {exc.start}); save it as UTF-8 "
-                          "TOML") from None
+    text = read_text(p, "deployment file", ConfigError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

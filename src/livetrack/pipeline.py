@@ -47,7 +47,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from livetrack.errors import ConfigError
+from livetrack.errors import ConfigError, SourceError
 from livetrack.handoff import Subscription
 from livetrack.io.sinks.base import Sink, has_end_events
 from livetrack.types import (
@@ -131,6 +131,26 @@ def _analytics_steps(analytics: Iterable[Any]) -> tuple[AnalyticsStep, ...]:
                 "callable; pass an object with update(result) -> events"
             )
     return tuple(steps)
+
+
+#: smallest frame side the pipeline takes: below it background models, the blob stage and the
+#: video encoder fail in their own ways (a 1 x 1 frame), so the first frame is checked instead
+MIN_FRAME_SIDE = 16
+
+
+def check_frame(image: Any, source: Any) -> None:
+    """Refuse a frame smaller than :data:`MIN_FRAME_SIDE` pixels a side, with one
+    :class:`SourceError` naming ``source``."""
+    name = getattr(source, "name", None) or type(source).__name__
+    shape = getattr(image, "shape", ())
+    if len(shape) < 2:
+        raise SourceError(f"{name}: a frame is not an image (shape {shape}); pass a video, "
+                          "an image folder or a camera")
+    h, w = shape[:2]
+    if min(h, w) < MIN_FRAME_SIDE:
+        raise SourceError(f"{name}: frames are {w}x{h} pixels; livetrack needs at least "
+                          f"{MIN_FRAME_SIDE}x{MIN_FRAME_SIDE}, upscale the video (e.g. ffmpeg -vf "
+                          f"scale=...) or pass another source")
 
 
 def _scaled(detector: Any, detect_size: tuple[int, int] | int | None) -> Any:
@@ -532,6 +552,8 @@ class Pipeline:
     def _process(self, frame: Frame, source_s: float | None) -> FrameResult:
         if self._closed:
             raise ConfigError("Pipeline.process: the pipeline is closed; build a new Pipeline")
+        if self.stats.frames == 0:
+            check_frame(frame.image, self.source)
         clock = time.perf_counter
         t0 = clock()
         if self.detector is not None:

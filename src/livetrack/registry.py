@@ -20,17 +20,14 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
-import numbers
-import os
 import re
 import sys
-import types
-import typing
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from livetrack.errors import ConfigError
+from livetrack.params import check_value, declared_ranges, normalise
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -163,34 +160,6 @@ def _resolve(annotation: Any, owner: Any) -> Any:
         return None
 
 
-def _accepts(hint: Any, value: Any) -> bool:
-    """Whether ``value`` is of the kind ``hint`` names: a number, bool, string, None, sequence,
-    mapping or callable.  Anything else (a class, ``Any``, ...) is left to the factory."""
-    if hint is None or hint is Any:
-        return True
-    if hint is type(None):
-        return value is None
-    origin = typing.get_origin(hint)
-    if origin is typing.Union or origin is types.UnionType:
-        return any(_accepts(arm, value) for arm in typing.get_args(hint))
-    base = origin or hint
-    if base is bool:
-        return type(value).__name__ in ("bool", "bool_") or (
-            isinstance(value, numbers.Integral) and value in (0, 1)
-        )
-    if base is int or base is float:
-        return isinstance(value, numbers.Real)
-    if base is str or (isinstance(base, type) and issubclass(base, os.PathLike)):
-        return isinstance(value, str | os.PathLike)
-    if base is tuple or base is list or base is Sequence:
-        return isinstance(value, tuple | list) or type(value).__name__ == "ndarray"
-    if base is dict or base is Mapping:
-        return isinstance(value, Mapping)
-    if base is Callable:
-        return callable(value)
-    return True
-
-
 class Registry:
     """A family of named factories.
 
@@ -240,24 +209,30 @@ class Registry:
             For an unknown name, a parameter the factory does not have (see
             :meth:`describe`; a factory taking ``**kwargs`` without a ``config_class``
             checks its own), a missing required parameter, or a value of the wrong kind
-            for its annotation (a string for a number, None for a required number, ...).
+            for its annotation (a string for a number, None for a required number, a
+            non-finite or out-of-range number, ...: :func:`livetrack.params.value_problem`)
+            or outside the range the factory declares in ``param_ranges``.
             Whatever the factory itself raises, a ``ConfigError`` for a bad value or a bug,
             propagates unchanged.
         """
         factory = self.factory(name)
-        self.check(name, params, factory)
-        return factory(**params)
+        return factory(**self._checked(name, params, factory))
 
     def check(self, name: str, params: Mapping[str, Any],
               factory: Callable[..., Any] | None = None) -> None:
-        """Check the names and kinds of ``params`` for ``name`` without building it.
+        """Check the names, kinds and ranges of ``params`` for ``name`` without building it.
 
         Raises
         ------
         ConfigError
             As :meth:`build` does before it calls the factory.
         """
-        factory = factory or self.factory(name)
+        self._checked(name, params, factory or self.factory(name))
+
+    def _checked(self, name: str, params: Mapping[str, Any],
+                 factory: Callable[..., Any]) -> dict[str, Any]:
+        """``params`` checked (see :meth:`check`) and normalised for the factory (a whole
+        float for an ``int`` parameter becomes an int: :func:`livetrack.params.normalise`)."""
         sig = inspect.signature(factory)
         named = [p for p in sig.parameters.values()
                  if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD) and p.name != "self"]
@@ -279,15 +254,17 @@ class Registry:
             raise ConfigError(
                 f"{self.family} {name!r}: {exc}; give every required parameter by name"
             ) from None
+        ranges = declared_ranges(config, factory)
+        out = dict(params)
         for key, value in params.items():
             if key not in hints:
                 continue  # delegated through **kwargs
             annotation, owner = hints[key]
-            if not _accepts(_resolve(annotation, owner), value):
-                raise ConfigError(
-                    f"{self.family} {name!r}: {key}={value!r} is a {type(value).__name__}; "
-                    f"pass {_annotation_text(annotation)}"
-                )
+            hint = _resolve(annotation, owner)
+            check_value(f"{self.family} {name!r}", key, value, hint,
+                        _annotation_text(annotation), ranges.get(key))
+            out[key] = normalise(hint, value)
+        return out
 
     def describe(self, name: str) -> list[Parameter]:
         """The factory's parameters with defaults, types and docstring text.

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from livetrack.apps.progress import frame_bar
+from livetrack.errors import ConfigError
 from livetrack.motion.registry import MODELS, build_model
 from livetrack.paths import shared_data_dir
 from livetrack.textvalues import parse_size
@@ -65,6 +66,9 @@ def run_motion_bench(
 
     Each row has ``method, fps, ms_per_frame, ratio_to_mog2, frames, size, data``.
     """
+    for option, value in (("--frames", frames), ("--repeats", repeats)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ConfigError(f"{option} {value!r}: must be an integer >= 1")
     cv2.setNumThreads(1)
     names = list(methods) if methods else MODELS.names()
     for n in names:

@@ -7,7 +7,11 @@ listed in the help come from the registries (:mod:`livetrack.motion.registry`,
 :mod:`livetrack.catalog`, which import neither numpy nor OpenCV, so that
 ``livetrack --help`` and ``livetrack run --help`` start fast.  Names are listed in
 the help rather than enforced with ``choices``: an unknown name reaches the
-library, whose one-line error lists the choices (exit code 2).
+library, whose one-line error lists the choices (exit code 2).  Every numeric
+option takes its ``type=`` from :mod:`livetrack.cli.values` (the range is
+checked at parse time, one line naming the option, the value and the range),
+and so does every ``--out`` (a folder must not be an existing file, a file not
+an existing folder).
 """
 
 from __future__ import annotations
@@ -15,6 +19,17 @@ from __future__ import annotations
 import argparse
 
 from livetrack.catalog import FAMILIES, KINDS
+from livetrack.cli.values import (
+    float_range,
+    int_range,
+    non_negative_float,
+    non_negative_int,
+    out_file,
+    out_folder,
+    port,
+    positive_int,
+    probability,
+)
 from livetrack.detect.registry import FACE_DETECTOR_AUTO, FACE_DETECTOR_CHOICES
 from livetrack.liveness.registry import LIVENESS_MODELS
 from livetrack.motion.registry import DEFAULT_MODEL, MODELS
@@ -64,8 +79,8 @@ def _face_options(p: argparse.ArgumentParser) -> None:
                         "see `livetrack methods --kind faces`")
     p.add_argument("--face-model", metavar="ONNX",
                    help="YuNet model file (default: $LIVETRACK_FACE_MODEL or the shared data's)")
-    p.add_argument("--confidence", type=float, default=0.6,
-                   help="minimum face-detector score (default: 0.6)")
+    p.add_argument("--confidence", type=probability, default=0.6,
+                   help="minimum face-detector score in [0, 1] (default: 0.6)")
 
 
 # --------------------------------------------------------------------------- main jobs
@@ -88,7 +103,8 @@ def _detect_size_option(p: argparse.ArgumentParser, what: str = "the detector") 
 
 def add_demo_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack demo``."""
-    p.add_argument("--out", default="livetrack_demo", help="output folder (default: ./livetrack_demo)")
+    p.add_argument("--out", default="livetrack_demo", type=out_folder,
+                   help="output folder (default: ./livetrack_demo)")
     p.add_argument("--method", default=None,
                    help=_model_help() + "; default: the example deployment file's")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -107,8 +123,9 @@ def add_detect_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack detect``."""
     p.add_argument("source", help="video file, image folder or glob, camera index, rtsp/http URL, or 'synth'")
     p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
-    p.add_argument("--out", default="livetrack_out", help="output folder (default: ./livetrack_out)")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--out", default="livetrack_out", type=out_folder,
+                   help="output folder (default: ./livetrack_out)")
+    p.add_argument("--max-frames", type=non_negative_int, help="stop after N frames")
     _reconnect_option(p)
     p.add_argument("--no-masks", action="store_true", help="do not write per-frame mask PNGs")
     p.add_argument("--no-video", action="store_true", help="do not write annotated.mp4")
@@ -132,14 +149,14 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--detector", default=None,
                    help=_model_help() + "; with --config, the camera's")
     p.add_argument("--tracker", default=None, help=_tracker_help() + "; with --config, the camera's")
-    p.add_argument("--out", default=None,
+    p.add_argument("--out", default=None, type=out_folder,
                    help=f"output folder (default: ./{RUN_OUT}, or <output.folder>/<camera> "
                         "with --config)")
     p.add_argument("--db", metavar="URL",
                    help="event store: a SQLite file or postgresql://user@host/db (default: "
                         "events.sqlite in the output folder, or the deployment's output.db)")
     p.add_argument("--no-db", action="store_true", help="do not write the event store")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--max-frames", type=non_negative_int, help="stop after N frames")
     _reconnect_option(p)
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="stage parameter, optionally prefixed detector. / tracker. / blobs. "
@@ -154,7 +171,7 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="video files, folders (searched for videos and image sequences), globs "
                         "or 'synth:...' scenes; one task per file")
-    p.add_argument("--out", required=True, metavar="DIR",
+    p.add_argument("--out", required=True, metavar="DIR", type=out_folder,
                    help="output folder: DIR/<input name>/ per file (the files `livetrack run` "
                         "writes), DIR/batch.json, DIR/events.sqlite")
     p.add_argument("--config", metavar="TOML",
@@ -168,15 +185,15 @@ def add_batch_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray", metavar="ADDRESS",
                    help="run on the Ray cluster at HOST:PORT (as `ray start --head` prints it); "
                         "default: worker processes on this machine")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="worker processes (local) or tasks at once (Ray); default: every core")
     p.add_argument("--db", metavar="URL",
                    help="event store: SQLite file or postgresql://... (default DIR/events.sqlite)")
     p.add_argument("--no-db", action="store_true", help="do not write the event store")
-    p.add_argument("--segment-frames", type=int, default=9000, metavar="N",
+    p.add_argument("--segment-frames", type=non_negative_int, default=9000, metavar="N",
                    help="cut files longer than 1.5*N frames into segments of about N, run in "
                         "parallel and stitched (default 9000; 0: never cut)")
-    p.add_argument("--warmup", type=int, default=250, metavar="N",
+    p.add_argument("--warmup", type=non_negative_int, default=250, metavar="N",
                    help="frames each later segment runs before its counted part (default 250)")
     p.add_argument("--video", action="store_true",
                    help="also write annotated.mp4 (files that are not cut)")
@@ -196,18 +213,18 @@ def add_serve_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1, this machine only; any other "
                         "address requires a token)")
-    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--port", type=port, default=8080, help="port, 0-65535 (default 8080)")
     p.add_argument("--token", default=None,
                    help="the token clients must send (default: none on loopback, a random one "
                         "printed at start otherwise)")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, metavar="DIR", type=out_folder,
                    help="output folder: snapshots, the event store, the deployment file the "
                         "browser writes (default: the deployment's output.folder)")
     p.add_argument("--db", metavar="URL",
                    help="event store: SQLite file or postgresql://... (default: the "
                         "deployment's output.db)")
     p.add_argument("--no-db", action="store_true", help="keep no event store")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--speed", type=non_negative_float, default=1.0,
                    help="playback speed of files and synthetic scenes (1 = real time, 0 = as "
                         "fast as possible; live sources are never paced)")
     _detect_size_option(p)
@@ -219,11 +236,12 @@ def add_serve_arguments(p: argparse.ArgumentParser) -> None:
 def add_track_detections_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack track-detections``."""
     p.add_argument("det_txt", metavar="DET_TXT", help="MOTChallenge detection file (det.txt)")
-    p.add_argument("--out", required=True, metavar="TRACKS_TXT", help="tracks file to write")
+    p.add_argument("--out", required=True, metavar="TRACKS_TXT", type=out_file,
+                   help="tracks file to write")
     p.add_argument("--tracker", default=DEFAULT_TRACKER, help=_tracker_help())
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="tracker parameter (repeatable)")
-    p.add_argument("--frames", type=int,
+    p.add_argument("--frames", type=non_negative_int,
                    help="sequence length (default: seqinfo.ini / known MOT15 length, else the last "
                         "frame with a detection)")
     p.add_argument("--size", metavar="WxH",
@@ -247,9 +265,9 @@ def add_track_arguments(p: argparse.ArgumentParser) -> None:
                    help=_model_help("background model of the motion detector for --auto/--recover"))
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="tracker parameter (repeatable)")
-    p.add_argument("--out", default="livetrack_track",
+    p.add_argument("--out", default="livetrack_track", type=out_folder,
                    help="output folder (default: ./livetrack_track)")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--max-frames", type=non_negative_int, help="stop after N frames")
     _reconnect_option(p)
     p.add_argument("--no-video", action="store_true", help="write boxes.csv only")
     _detect_size_option(p, "the motion detector of --auto/--recover")
@@ -272,7 +290,7 @@ def _event_filters(p: argparse.ArgumentParser) -> None:
                    help="events of this phase only")
     p.add_argument("--zone", metavar="Z", help="events of this zone only")
     p.add_argument("--line", metavar="L", help="events of this line only")
-    p.add_argument("--class", dest="class_id", type=int, metavar="N",
+    p.add_argument("--class", dest="class_id", type=int_range(-1), metavar="N",
                    help="events of this class id only")
     p.add_argument("--since", metavar="T", help=f"events at or after T: {_TIME_HELP}")
     p.add_argument("--until", metavar="T", help=f"events before T: {_TIME_HELP}")
@@ -281,9 +299,10 @@ def _event_filters(p: argparse.ArgumentParser) -> None:
 def add_events_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack events``."""
     _event_filters(p)
-    p.add_argument("--track", dest="track_id", type=int, metavar="ID",
+    p.add_argument("--track", dest="track_id", type=int_range(-1), metavar="ID",
                    help="events of this track only")
-    p.add_argument("--limit", type=int, metavar="N", help="at most N events (the oldest)")
+    p.add_argument("--limit", type=non_negative_int, metavar="N",
+                   help="at most N events (the oldest)")
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true",
                      help="one JSON object per event (every column and the data dict)")
@@ -303,7 +322,8 @@ def add_counts_arguments(p: argparse.ArgumentParser) -> None:
 def add_report_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack report``."""
     p.add_argument("db", metavar="DB", help=_DB_HELP)
-    p.add_argument("--out", required=True, metavar="DIR", help="folder for the PNGs and index.html")
+    p.add_argument("--out", required=True, metavar="DIR", type=out_folder,
+                   help="folder for the PNGs and index.html")
     p.add_argument("--by", default="hour", choices=tuple(BUCKETS),
                    help="bucket width of the count plots (default: hour)")
     p.add_argument("--camera", metavar="C", help="one camera only")
@@ -319,7 +339,8 @@ def add_eval_cdnet_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("seq_dirs", nargs="+", metavar="SEQ_DIR", help="CDnet sequence folder(s)")
     p.add_argument("--method", default=DEFAULT_MODEL, help=_model_help())
     p.add_argument("--json", action="store_true", help="one JSON object per sequence")
-    p.add_argument("--max-frames", type=int, help="evaluate only up to frame N (quick check)")
+    p.add_argument("--max-frames", type=positive_int,
+                   help="evaluate only up to frame N (quick check)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _model_options(p)
 
@@ -337,7 +358,7 @@ def add_eval_mot_arguments(p: argparse.ArgumentParser) -> None:
                    help="tracker output: a file with --gt, a folder of <SEQ>.txt with --folder or --mot15")
     p.add_argument("--size", metavar="WxH", help="image size (default: seqinfo.ini or the MOT15 table)")
     p.add_argument("--name", help="sequence name with --gt (default: <SEQ> of <SEQ>/gt/gt.txt)")
-    p.add_argument("--length", type=int,
+    p.add_argument("--length", type=positive_int,
                    help="frames in the sequence with --gt (default: seqinfo.ini, else last frame)")
     p.add_argument("--sequences", help="comma-separated subset of sequences with --folder or --mot15")
     p.add_argument("--json", action="store_true", help="one JSON object per row")
@@ -351,7 +372,8 @@ def add_eval_sot_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tracker", default=DEFAULT_SINGLE_TRACKER, help=_single_help())
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="tracker parameter (repeatable)")
-    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
+    p.add_argument("--max-frames", type=positive_int,
+                   help="track only the first N frames (quick check)")
     p.add_argument("--json", action="store_true", help="one JSON object per sequence")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -362,14 +384,17 @@ def add_eval_sot_arguments(p: argparse.ArgumentParser) -> None:
 def add_liveness_gather_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack liveness gather``."""
     p.add_argument("source", metavar="VIDEO", help="video file, image folder, camera index or URL")
-    p.add_argument("--out", required=True, metavar="DIR", help="dataset folder (crops go to DIR/LABEL/)")
+    p.add_argument("--out", required=True, metavar="DIR", type=out_folder,
+                   help="dataset folder (crops go to DIR/LABEL/)")
     p.add_argument("--label", required=True, choices=("real", "fake"), help="class of the faces")
-    p.add_argument("--skip", type=int, default=1, help="examine one frame in N (default: 1)")
-    p.add_argument("--start", type=int, default=0, help="first frame to examine (0-based)")
-    p.add_argument("--end", type=int, help="stop before this frame (0-based)")
-    p.add_argument("--margin", type=float, default=0.0,
-                   help="enlarge each face box by this fraction per side (default: 0)")
-    p.add_argument("--max-crops", type=int, help="stop after writing N crops")
+    p.add_argument("--skip", type=positive_int, default=1,
+                   help="examine one frame in N (default: 1)")
+    p.add_argument("--start", type=non_negative_int, default=0,
+                   help="first frame to examine (0-based)")
+    p.add_argument("--end", type=non_negative_int, help="stop before this frame (0-based)")
+    p.add_argument("--margin", type=float_range(0.0, 10.0), default=0.0,
+                   help="enlarge each face box by this fraction per side, 0-10 (default: 0)")
+    p.add_argument("--max-crops", type=positive_int, help="stop after writing N crops")
     _reconnect_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _face_options(p)
@@ -381,12 +406,15 @@ def add_liveness_train_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", required=True, choices=LIVENESS_MODELS.names(),
                    help="texture: LBP + SVM; cnn: small CNN (pip install 'livetrack[train]'); "
                         "see `livetrack methods --kind liveness`")
-    p.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
+    p.add_argument("--out", required=True, metavar="MODEL", type=out_folder,
+                   help="model folder to write")
     p.add_argument("--val-dir", metavar="DIR", help="held-out crops (default: a split of DATA_DIR)")
-    p.add_argument("--val-fraction", type=float, default=0.25,
+    p.add_argument("--val-fraction", type=float_range(0.0, 1.0, lo_open=True, hi_open=True),
+                   default=0.25,
                    help="share held out when no --val-dir is given (default: 0.25)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the split and the training")
-    p.add_argument("--epochs", type=int, help="CNN epochs")
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="seed of the split and the training")
+    p.add_argument("--epochs", type=positive_int, help="CNN epochs")
     p.add_argument("--size", type=int, choices=(32, 64), help="CNN input size")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -398,7 +426,8 @@ def add_liveness_eval_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", required=True, metavar="MODEL",
                    help="model folder from `train`, or 'minifasnet' (scores tight crops: "
                         "it loses the context it was trained on)")
-    p.add_argument("--threshold", type=float, default=0.5, help="P(real) threshold (default: 0.5)")
+    p.add_argument("--threshold", type=probability, default=0.5,
+                   help="P(real) threshold in [0, 1] (default: 0.5)")
     p.add_argument("--json", action="store_true",
                    help="one JSON object: accuracy, apcer, bpcer, acer, n_real, n_fake, confusion")
 
@@ -409,14 +438,16 @@ def add_liveness_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", required=True, metavar="MODEL",
                    help="model folder from `train`, 'minifasnet' (MiniVision's pretrained pair, "
                         "or PATH to a folder of its ONNX files), or 'none' for motion cues only")
-    p.add_argument("--out", metavar="DIR", help="write liveness.mp4 and events.jsonl here")
+    p.add_argument("--out", metavar="DIR", type=out_folder,
+                   help="write liveness.mp4 and events.jsonl here")
     p.add_argument("--face-mesh", metavar="TFLITE",
                    help="Face Mesh model for blinks (default: $LIVETRACK_FACE_MESH or the shared data's)")
     p.add_argument("--no-blinks", action="store_true", help="skip the blink cue (no Face Mesh)")
-    p.add_argument("--window", type=int, default=45, help="frames per decision (default: 45)")
-    p.add_argument("--min-frames", type=int, default=10,
+    p.add_argument("--window", type=positive_int, default=45,
+                   help="frames per decision (default: 45)")
+    p.add_argument("--min-frames", type=positive_int, default=10,
                    help="frames before a track is judged (default: 10)")
-    p.add_argument("--max-frames", type=int, help="stop after N frames")
+    p.add_argument("--max-frames", type=non_negative_int, help="stop after N frames")
     _reconnect_option(p)
     p.add_argument("--no-video", action="store_true", help="events only")
     _detect_size_option(p, "the face detector")
@@ -432,15 +463,16 @@ def add_bench_motion_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack bench motion``."""
     p.add_argument("--size", help="frame size WxH (default: CDnet highway 320x240 if present, else synthetic)")
     p.add_argument("--methods", help=f"comma-separated subset of {_names(MODELS)} (default: all)")
-    p.add_argument("--frames", type=int, default=200, help="frames per run (default: 200)")
-    p.add_argument("--repeats", type=int, default=3, help="runs per model; the median is reported (default: 3)")
+    p.add_argument("--frames", type=positive_int, default=200, help="frames per run (default: 200)")
+    p.add_argument("--repeats", type=positive_int, default=3,
+                   help="runs per model; the median is reported (default: 3)")
     p.add_argument("--json", action="store_true", help="one JSON object per model")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def add_bench_mot_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack bench mot``."""
-    p.add_argument("--repeats", type=int, default=5,
+    p.add_argument("--repeats", type=positive_int, default=5,
                    help="runs per tracker; the median is reported (default: 5)")
     p.add_argument("--workloads", default="synthetic,mot15",
                    help="comma-separated: synthetic, mot15 (default: both)")
@@ -448,7 +480,7 @@ def add_bench_mot_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated peers, or 'none' (default: motpy,norfair)")
     p.add_argument("--tracker", default="kalman",
                    help=f"livetrack multi-object tracker: {_names(TRACKERS)} (default: kalman)")
-    p.add_argument("--frames", type=int, default=500,
+    p.add_argument("--frames", type=positive_int, default=500,
                    help="frames of the synthetic workload (default: 500)")
     p.add_argument("--json", action="store_true", help="one JSON object per row")
 
@@ -460,7 +492,8 @@ def add_bench_sot_arguments(p: argparse.ArgumentParser) -> None:
                         "is always measured as the speed reference)")
     p.add_argument("--sequences", nargs="+", metavar="SEQ_DIR",
                    help="sequence folders (default: the four shared OTB/VOT sequences)")
-    p.add_argument("--max-frames", type=int, help="track only the first N frames (quick check)")
+    p.add_argument("--max-frames", type=positive_int,
+                   help="track only the first N frames (quick check)")
     p.add_argument("--json", action="store_true", help="one JSON object per tracker")
     p.add_argument("--quiet", action="store_true", help="no per-sequence progress on stderr")
 
@@ -469,12 +502,12 @@ def add_bench_pipeline_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``livetrack bench pipeline``."""
     p.add_argument("--sizes", help="comma-separated frame sizes WxH (default: 640x360,1280x720,"
                                    "1920x1080)")
-    p.add_argument("--frames", type=int, default=200, help="frames per clip (default: 200)")
-    p.add_argument("--repeats", type=int, default=3,
+    p.add_argument("--frames", type=positive_int, default=200, help="frames per clip (default: 200)")
+    p.add_argument("--repeats", type=positive_int, default=3,
                    help="runs per row; the median is reported (default: 3)")
-    p.add_argument("--detect-height", type=int, default=180,
+    p.add_argument("--detect-height", type=int_range(16), default=180,
                    help="working height of the --detect-size rows (default: 180)")
-    p.add_argument("--workdir", metavar="DIR",
+    p.add_argument("--workdir", metavar="DIR", type=out_folder,
                    help="keep the generated clips and outputs here (default: a temporary folder)")
     p.add_argument("--json", action="store_true", help="one JSON object per size")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NoReturn
 
 from livetrack import __version__
 from livetrack.cli import arguments as a
@@ -106,10 +107,20 @@ COMMANDS: tuple[Command, ...] = (
 )
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one stderr line (exit code 2), like every
+    other livetrack error: ``livetrack run: error: argument --max-frames: -1 is not an
+    integer >= 0 (see livetrack run --help)``.  Sub-parsers are of the same class."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} "
+                     f"(see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``livetrack`` parser: every command of :data:`COMMANDS`, each setting ``handler``."""
-    parser = argparse.ArgumentParser(prog="livetrack",
-                                     description="Live object detection and tracking in video.")
+    parser = OneLineParser(prog="livetrack",
+                           description="Live object detection and tracking in video.")
     parser.add_argument("--version", action="version", version=f"livetrack {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     groups: dict[str, argparse._SubParsersAction] = {}

@@ -274,14 +274,12 @@ class ColorRuleDetector:
             When the file is missing, is not valid TOML, or a key is missing,
             unknown or out of range; the message names the file and the key.
         """
+        from livetrack.io.files import read_text
+
         path = Path(path)
+        text = read_text(path, "colour class file", ConfigError)
         try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ConfigError(f"colour class file {path} does not exist; check the path") from None
-        except OSError as exc:
-            raise ConfigError(f"colour class file {path} cannot be read: {exc.strerror}") from None
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"colour class file {path} is not valid TOML: {exc}") from None
         return cls.from_dict(data, source=str(path))

@@ -14,11 +14,11 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from livetrack.errors import DatasetError
 from livetrack.io.cdnet import GT_MOTION, GT_SHADOW, GT_STATIC, read_cdnet_sequence
+from livetrack.io.images import read_image
 from livetrack.motion.base import FOREGROUND, BackgroundModel
 
 
@@ -118,14 +118,13 @@ def evaluate_sequence(
     tp = fp = fn = tn = 0
     elapsed = 0.0
     for k in range(1, last + 1):
-        image = cv2.imread(str(seq.inputs[k - 1]), cv2.IMREAD_COLOR)
-        if image is None:
-            raise DatasetError(f"{seq.inputs[k - 1]}: unreadable input frame")
+        image = read_image(seq.inputs[k - 1], error=DatasetError,
+                           fix=f"input frame {k} is corrupt, re-download the CDnet sequence")
         t0 = time.perf_counter()
         mask = model.apply(image)
         elapsed += time.perf_counter() - t0
         if k >= seq.roi_first:
-            a, b, c, d = confusion_counts(mask, seq.read_groundtruth(k))
+            a, b, c, d = confusion_counts(mask, seq.read_groundtruth(k, mask.shape))
             tp, fp, fn, tn = tp + a, fp + b, fn + c, tn + d
         if on_frame is not None:
             on_frame(k, last)

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from livetrack.errors import ConfigError
 from livetrack.liveness.model import FAKE, LABELS, REAL
 
 
@@ -72,7 +73,12 @@ def liveness_scores(labels: np.ndarray, p_real: np.ndarray, threshold: float = 0
     p_real : np.ndarray
         ``(N,)`` predicted probability of real.
     threshold : float
-        A sample is called real when ``p_real >= threshold``.
+        A sample is called real when ``p_real >= threshold``; in ``[0, 1]``.
+
+    Raises
+    ------
+    ConfigError
+        For a threshold outside ``[0, 1]``.
 
     Examples
     --------
@@ -80,6 +86,8 @@ def liveness_scores(labels: np.ndarray, p_real: np.ndarray, threshold: float = 0
     >>> s.accuracy, s.apcer, s.bpcer, s.acer
     (0.5, 0.5, 0.5, 0.5)
     """
+    if not 0.0 <= threshold <= 1.0:  # also refuses NaN
+        raise ConfigError(f"--threshold {threshold}: must be a probability in [0, 1]")
     labels = np.asarray(labels).reshape(-1)
     p_real = np.asarray(p_real, dtype=np.float64).reshape(-1)
     if len(labels) != len(p_real):

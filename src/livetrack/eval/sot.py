@@ -26,7 +26,6 @@ The published OTB-100 scores of the original trackers (jwlim's
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from livetrack.errors import ConfigError, DatasetError
+from livetrack.io.files import read_json
 from livetrack.io.sot import SotSequence, read_sot_sequence
 from livetrack.paths import shared_data_dir
 
@@ -246,7 +246,9 @@ def evaluate_sot(
     gt_ok = seq.has_groundtruth
     boxes = np.full((len(seq), 4), np.nan)
     oks = np.zeros(len(seq), dtype=bool)
-    trk.init(seq.read_frame(start), seq.boxes[start])
+    first = seq.read_frame(start)
+    seq.check_inside(first.shape[1], first.shape[0])
+    trk.init(first, seq.boxes[start])
     boxes[start], oks[start] = seq.boxes[start], True
     elapsed, updates = 0.0, 0
     total = n - start
@@ -374,8 +376,8 @@ def load_otb_peer_scores(
             if trackers:
                 raise DatasetError(f"{path}: missing; no published {benchmark} score of {code}")
             continue
+        data = read_json(path, "OTB score file", DatasetError)
         try:
-            data = json.loads(path.read_text())
             out[code] = PeerScore(
                 tracker=code,
                 auc=float(np.mean(data["successRateList"])),

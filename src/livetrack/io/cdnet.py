@@ -14,6 +14,8 @@ import cv2
 import numpy as np
 
 from livetrack.errors import DatasetError
+from livetrack.io.files import read_text
+from livetrack.io.images import read_image
 
 GT_STATIC, GT_SHADOW, GT_OUTSIDE, GT_UNKNOWN, GT_MOTION = 0, 50, 85, 170, 255
 
@@ -46,12 +48,22 @@ class CdnetSequence:
         """Path of the ground truth of 1-based ``frame_number``."""
         return self.root / "groundtruth" / f"gt{frame_number:06d}.png"
 
-    def read_groundtruth(self, frame_number: int) -> np.ndarray:
-        """Ground truth of 1-based ``frame_number`` as a uint8 gray image."""
+    def read_groundtruth(self, frame_number: int, shape: tuple[int, ...] | None = None) -> np.ndarray:
+        """Ground truth of 1-based ``frame_number`` as a uint8 gray image.
+
+        ``shape``: the ``(height, width)`` it must have (that of the input frame);
+        another size is a :class:`DatasetError` naming the file and the frame.
+        """
         path = self.groundtruth_path(frame_number)
-        gt = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        if gt is None:
-            raise DatasetError(f"{path}: ground-truth image missing or unreadable; re-download the CDnet sequence")
+        gt = read_image(path, cv2.IMREAD_GRAYSCALE, error=DatasetError,
+                        fix=f"the ground truth of frame {frame_number} is missing or corrupt, "
+                            "re-download the CDnet sequence")
+        if shape is not None and gt.shape != tuple(shape[:2]):
+            raise DatasetError(
+                f"{path}: ground truth of frame {frame_number} is {gt.shape[1]}x{gt.shape[0]} but "
+                f"the input frame is {shape[1]}x{shape[0]}; the mask must match its frame, "
+                "re-download the CDnet sequence"
+            )
         return gt
 
 
@@ -73,12 +85,12 @@ def read_cdnet_sequence(seq_dir: str | Path) -> CdnetSequence:
     if not (root / "groundtruth").is_dir():
         raise DatasetError(f"{root}: no groundtruth/ folder; CDnet evaluation needs the ground-truth masks")
     roi_file = root / "temporalROI.txt"
+    text = read_text(roi_file, "temporal ROI file", DatasetError,
+                     "it should hold the evaluated frame range, e.g. '470 1700'")
     try:
-        first, last = (int(v) for v in roi_file.read_text().split()[:2])
-    except FileNotFoundError:
-        raise DatasetError(f"{roi_file}: missing; it should hold the evaluated frame range, e.g. '470 1700'") from None
+        first, last = (int(v) for v in text.split()[:2])
     except ValueError:
-        raise DatasetError(f"{roi_file}: expected two integers 'first last', got {roi_file.read_text()[:40]!r}") from None
+        raise DatasetError(f"{roi_file}: expected two integers 'first last', got {text[:40]!r}") from None
     if not 1 <= first <= last:
         raise DatasetError(f"{roi_file}: invalid range {first} {last}")
     if last > len(inputs):

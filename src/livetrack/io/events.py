@@ -87,7 +87,16 @@ def iter_events(path: str | Path) -> Iterator[Event]:
     except OSError as exc:
         raise DatasetError(f"{path}: cannot read the event log ({exc.strerror or exc})") from None
     with f:
-        for n, line in enumerate(f, 1):
+        lines = enumerate(f, 1)
+        n = 0
+        while True:
+            try:
+                n, line = next(lines)
+            except StopIteration:
+                return
+            except UnicodeDecodeError as exc:
+                raise DatasetError(f"{path}:{n + 1}: is not UTF-8 text (byte {exc.start} of the "
+                                   "block read there); pass a livetrack event log") from None
             if not line.strip():
                 continue
             try:

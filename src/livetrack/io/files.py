@@ -15,6 +15,12 @@ One policy for every writer in livetrack:
   system) becomes one :class:`~livetrack.errors.OutputError` line naming the
   path and what to do.
 
+And one policy for every reader of a text input (deployment and colour files,
+model manifests, ground truth, detections): :func:`read_text` (and
+:func:`read_json` on top of it) raises the caller's
+:class:`~livetrack.errors.LivetrackError` type with one line naming the file
+when it is missing, a folder, unreadable, not UTF-8 or binary.
+
 This module implements no paper.
 """
 
@@ -29,7 +35,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from livetrack.errors import OutputError
+from livetrack.errors import DatasetError, LivetrackError, OutputError
 
 
 class Closeable:
@@ -231,6 +237,79 @@ class LineWriter(Closeable):
             raise output_error(self.path, self.what, exc) from None
 
 
+# --------------------------------------------------------------------------- reading text inputs
+
+
+def read_text(path: str | Path, what: str = "file",
+              error: type[LivetrackError] = DatasetError, hint: str = "check the path") -> str:
+    """The UTF-8 text of the input file ``path`` (a leading byte-order mark dropped).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the message ("deployment file", "ground-truth file").
+    error : type
+        The :class:`~livetrack.errors.LivetrackError` subclass to raise.
+    hint : str
+        The fix named when the file is missing or cannot be read.
+
+    Raises
+    ------
+    LivetrackError
+        ``error``, one line naming the file, when it is missing, a folder,
+        unreadable, not UTF-8 or binary (holds NUL bytes).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "a.txt"
+    >>> _ = f.write_bytes(b"\\xff\\xfe1 2")
+    >>> read_text(f, "range file")
+    Traceback (most recent call last):
+    ...
+    livetrack.errors.DatasetError: ...a.txt: is not UTF-8 text (byte 0), so not a range file; pass the right file or save it as UTF-8
+    """
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise error(f"{p}: missing: cannot read the {what} (no such file); {hint}") from None
+    except IsADirectoryError:
+        raise error(f"{p}: is a folder, not a {what}; pass the file itself") from None
+    except OSError as exc:
+        raise error(f"{p}: cannot read the {what} ({exc.strerror or exc}); {hint}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{p}: is not UTF-8 text (byte {exc.start}), so not a {what}; pass the "
+                    "right file or save it as UTF-8") from None
+    if "\0" in text:
+        raise error(f"{p}: holds NUL bytes, so it is a binary file, not a {what}; pass the "
+                    "text file")
+    return text.removeprefix("\ufeff")
+
+
+def read_json(path: str | Path, what: str = "JSON file",
+              error: type[LivetrackError] = DatasetError, hint: str = "check the path") -> Any:
+    """The parsed JSON document of ``path`` (read by :func:`read_text`).
+
+    Raises
+    ------
+    LivetrackError
+        ``error`` as :func:`read_text` does, or when the text is not JSON (naming
+        the line and column).  The caller checks the types of the values.
+    """
+    text = read_text(path, what, error, hint)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise error(f"{path}:{exc.lineno}: the {what} is not valid JSON ({exc.msg} at column "
+                    f"{exc.colno}); fix that line") from None
+    except RecursionError:
+        raise error(f"{path}: the {what} nests too deeply to be read; fix the file") from None
+
 
 __all__ = [
     "Closeable",
@@ -242,4 +321,6 @@ __all__ = [
     "atomic_write_text",
     "ensure_dir",
     "output_error",
+    "read_json",
+    "read_text",
 ]

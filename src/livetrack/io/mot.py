@@ -150,6 +150,8 @@ class MotSequence:
 BLOCK_BYTES = 4 << 20
 #: Largest coordinate or size (pixels) a row may hold; beyond it the file is not a MOT file.
 MAX_COORDINATE = 1e7
+#: Largest frame number, id or score: int64 and float32 hold them exactly enough.
+MAX_NUMBER = 1e9
 
 
 def _open_text(p: Path, kind: str):  # noqa: ANN202 - a text file object
@@ -206,6 +208,8 @@ def _parse_block(p: Path, kind: str, lines: list[str], first: int) -> np.ndarray
             ((rows[:, 4] < 0) | (rows[:, 5] < 0), "a negative box width or height"),
             ((np.abs(rows[:, 2:6]) > MAX_COORDINATE).any(axis=1),
              f"a coordinate beyond +-{MAX_COORDINATE:g} pixels"),
+            ((np.abs(rows[:, [0, 1, 6]]) > MAX_NUMBER).any(axis=1),
+             f"a frame, id or score beyond +-{MAX_NUMBER:g}"),
             ((rows[:, 1] != np.round(rows[:, 1])) | ((rows[:, 1] < 0) & (kind != "detections")),
              "an id that is not an integer >= 0"),
         )

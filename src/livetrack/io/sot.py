@@ -32,15 +32,15 @@ gets a NaN box and is skipped by the evaluation.
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from livetrack.errors import DatasetError
+from livetrack.io.files import read_json, read_text
+from livetrack.io.images import read_image
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 _OTB_GT = ("groundtruth_rect.txt", "groundtruth_rect.1.txt")
@@ -67,6 +67,9 @@ class SotSequence:
         ``"otb"`` or ``"vot"``.
     groundtruth_file : Path
         The file the boxes were read from.
+    gt_offset : int
+        Index of the frame that line 1 of the file describes (``cfg.json``'s
+        ``startFrame`` offset; 0 without one).
     """
 
     root: Path
@@ -75,6 +78,7 @@ class SotSequence:
     boxes: np.ndarray
     layout: str
     groundtruth_file: Path
+    gt_offset: int = 0
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -89,13 +93,31 @@ class SotSequence:
         """0-based index of the first frame with ground truth (where trackers start)."""
         return int(np.flatnonzero(self.has_groundtruth)[0])
 
+    def check_inside(self, width: int, height: int) -> None:
+        """Check that every ground-truth box overlaps a ``width x height`` image (the
+        frames' size): a box wholly outside it is a mistake in the file.
+
+        Raises
+        ------
+        DatasetError
+            Naming the ground-truth file, the line and the box.
+        """
+        gt = self.boxes
+        with np.errstate(invalid="ignore"):  # NaN rows (no ground truth) are never outside
+            outside = (gt[:, 2] <= 0) | (gt[:, 3] <= 0) | (gt[:, 0] >= width) | (gt[:, 1] >= height)
+        if outside.any():
+            i = int(np.flatnonzero(outside)[0])
+            line = i - self.gt_offset + 1
+            x1, y1, x2, y2 = gt[i].tolist()
+            raise DatasetError(
+                f"{self.groundtruth_file}:{line}: the box of {self.frames[i].name} "
+                f"(x1,y1,x2,y2 = {x1:g},{y1:g},{x2:g},{y2:g}) lies wholly outside the "
+                f"{width}x{height} image; fix that line (an invisible target is a row of zeros)"
+            )
+
     def read_frame(self, index: int) -> np.ndarray:
         """Frame ``index`` (0-based) as a uint8 BGR image (gray sequences are expanded)."""
-        path = self.frames[index]
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise DatasetError(f"{path}: image unreadable or corrupt; re-download the sequence")
-        return image
+        return read_image(self.frames[index], error=DatasetError, fix="re-download the sequence")
 
 
 def _numbered_frames(folder: Path) -> list[Path]:
@@ -125,10 +147,7 @@ def _numbered_frames(folder: Path) -> list[Path]:
 
 def _parse_rows(path: Path, allowed: tuple[int, ...]) -> list[np.ndarray]:
     """Numbers of each non-empty line of ``path``; one-line DatasetError on a bad line."""
-    try:
-        text = path.read_text()
-    except UnicodeDecodeError:
-        raise DatasetError(f"{path}: not a text file; expected one box per line") from None
+    text = read_text(path, "ground-truth file", DatasetError, "expected one box per line")
     lines = text.splitlines()
     while lines and not lines[-1].strip():
         lines.pop()
@@ -184,10 +203,12 @@ def _otb_range(root: Path, n_images: int, first_number: int) -> tuple[int, int] 
     cfg = root / "cfg.json"
     if not cfg.is_file():
         return None
+    data = read_json(cfg, "OTB sequence settings", DatasetError, "fix it or remove it")
     try:
-        data = json.loads(cfg.read_text())
-        start, end = int(data["startFrame"]), int(data["endFrame"])
-    except (ValueError, KeyError, TypeError):
+        start, end = data["startFrame"], data["endFrame"]
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (start, end)):
+            raise TypeError("not integers")
+    except (KeyError, TypeError):
         raise DatasetError(
             f"{cfg}: expected a JSON object with integer startFrame and endFrame; "
             "fix it or remove it to align ground-truth rows with the first image"
@@ -280,7 +301,7 @@ def read_sot_sequence(seq_dir: str | Path) -> SotSequence:
     boxes[offset : offset + len(rows)] = gt
     if not np.any(np.all(np.isfinite(boxes), axis=1)):
         raise DatasetError(f"{gt_file}: no frame has a ground-truth box; nothing to evaluate")
-    return SotSequence(root, root.name, frames, boxes, layout, gt_file)
+    return SotSequence(root, root.name, frames, boxes, layout, gt_file, offset)
 
 
 def xywh_to_xyxy(box: np.ndarray | tuple | list) -> np.ndarray:

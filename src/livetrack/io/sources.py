@@ -66,6 +66,7 @@ from livetrack.io.frame_source import (
     sane_fps,
     to_bgr,
 )
+from livetrack.io.images import read_image
 from livetrack.textvalues import parse_value
 from livetrack.types import Frame
 
@@ -239,17 +240,10 @@ def _is_image(path: Path) -> bool:
 
 
 def _read_image(path: Path) -> np.ndarray:
-    """Decode one image file as BGR, or raise :class:`SourceError` naming it."""
-    try:
-        image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    except cv2.error:
-        image = None
-    if image is None or image.size == 0:
-        raise SourceError(
-            f"{path}: cannot be read as an image (corrupt or not an image); "
-            "replace or delete it, or pass a glob that leaves it out"
-        )
-    return to_bgr(image)
+    """Decode one image file as BGR, or raise :class:`SourceError` naming it (a JPEG whose
+    decoder reports corrupt data too, with the decoder's message in that one line)."""
+    return to_bgr(read_image(path, cv2.IMREAD_UNCHANGED, error=SourceError,
+                             fix="replace or delete it, or pass a glob that leaves it out"))
 
 
 class ImageSequenceSource(FrameSource):

@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from livetrack.errors import DatasetError
+from livetrack.io.images import read_image
 from livetrack.liveness.model import FAKE, LABELS, REAL
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
@@ -84,10 +84,7 @@ def load_crops(data_dir: str | Path, *, require_both: bool = True) -> CropSet:
             missing.append(LABELS[label])
             continue
         for path in files:
-            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-            if image is None or image.size == 0:
-                raise DatasetError(f"{path}: not a readable image; delete or replace it")
-            images.append(image)
+            images.append(read_image(path, error=DatasetError, fix="delete or replace it"))
             labels.append(label)
             paths.append(path)
     if len(missing) == 2:

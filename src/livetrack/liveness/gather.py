@@ -97,7 +97,7 @@ def gather_faces(
     Raises
     ------
     ConfigError
-        For a bad label, skip or confidence.
+        For a bad label, skip, confidence, margin, start / end or max_crops.
     SourceError
         When the source cannot be opened or a crop cannot be written.
     """
@@ -107,6 +107,12 @@ def gather_faces(
         raise ConfigError(f"--skip {skip}: must be 1 or more (1 examines every frame)")
     if not 0.0 <= confidence <= 1.0:
         raise ConfigError(f"--confidence {confidence}: must be between 0 and 1")
+    if not 0.0 <= margin <= 10.0:  # also refuses NaN
+        raise ConfigError(f"--margin {margin}: must be a fraction of the box in [0, 10]")
+    if start < 0 or (end is not None and end < start):
+        raise ConfigError(f"--start {start} --end {end}: need 0 <= start <= end")
+    if max_crops is not None and max_crops < 1:
+        raise ConfigError(f"--max-crops {max_crops}: must be 1 or more (leave it out for no limit)")
     detector = detector or build_face_detector("auto")
     folder = ensure_dir(Path(out_dir) / label, "crop folder")
     stem = _stem(source)

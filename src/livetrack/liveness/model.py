@@ -20,8 +20,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from livetrack.errors import ModelError
-from livetrack.io.files import output_error
+from livetrack.errors import LivetrackError, ModelError
+from livetrack.io.files import output_error, read_text
 
 #: Class index -> label; index 1 is the bona fide ("real") class.
 LABELS: tuple[str, str] = ("fake", "real")
@@ -145,18 +145,60 @@ def read_manifest(path: str | Path) -> dict[str, Any]:
         raise ModelError(f"{folder}: no such liveness model; {hint}")
     if not folder.is_dir() or not (folder / MODEL_FILE).is_file():
         raise ModelError(f"{folder}: not a liveness model folder (no {MODEL_FILE}); {hint}")
+    path = folder / MODEL_FILE
+    text = read_text(path, "model file", ModelError, "retrain the model")
     try:
-        manifest = json.loads((folder / MODEL_FILE).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ModelError(f"{folder / MODEL_FILE}: unreadable ({exc}); retrain the model") from exc
+        manifest = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise ModelError(f"{path}: unreadable ({exc}); retrain the model") from None
+    if not isinstance(manifest, dict):
+        raise ModelError(f"{path}: holds a JSON {type(manifest).__name__}, not an object with "
+                         "kind, labels and preprocessing; retrain the model")
     kind = manifest.get("kind")
-    if kind not in KINDS:
-        raise ModelError(f"{folder / MODEL_FILE}: unknown model kind {kind!r}; "
+    if not isinstance(kind, str) or kind not in KINDS:
+        raise ModelError(f"{path}: unknown model kind {kind!r}; "
                          f"expected one of {', '.join(KINDS)}")
-    if list(manifest.get("labels", [])) != list(LABELS):
-        raise ModelError(f"{folder / MODEL_FILE}: label map {manifest.get('labels')} is not "
+    if manifest.get("labels") != list(LABELS):
+        raise ModelError(f"{path}: label map {manifest.get('labels')!r} is not "
                          f"{list(LABELS)}; retrain the model")
+    for key in ("preprocessing", "meta"):
+        if not isinstance(manifest.get(key, {}), dict):
+            raise ModelError(f"{path}: {key} is a JSON {type(manifest[key]).__name__}, not an "
+                             "object; retrain the model")
     return manifest
+
+
+def preprocessing_value(folder: str | Path, manifest: dict[str, Any], key: str, hint: Any,
+                        low: float | None = None, high: float | None = None) -> Any:
+    """``manifest["preprocessing"][key]`` checked against ``hint`` and ``[low, high]``.
+
+    Loaders of every kind read their preprocessing through this, so a model file
+    edited by hand (``"size": 0``, a list for a number) fails at load, naming
+    the file, the key and what is allowed.
+
+    Raises
+    ------
+    ModelError
+        When the key is missing, of another kind (:func:`livetrack.params.value_problem`)
+        or a number (or a list's number) outside ``[low, high]``.
+    """
+    from livetrack.params import describe_kind, value_problem
+
+    path = Path(folder) / MODEL_FILE
+    prep = manifest.get("preprocessing") or {}
+    if key not in prep:
+        raise ModelError(f"{path}: preprocessing lacks {key!r}; retrain the model")
+    value = prep[key]
+    allowed = describe_kind(hint)
+    if low is not None or high is not None:
+        allowed += f" in [{'-inf' if low is None else low:g}, {'inf' if high is None else high:g}]"
+    numbers = value if isinstance(value, list | tuple) else [value]
+    if value_problem(hint, value) is not None or any(
+            (low is not None and v < low) or (high is not None and v > high)
+            for v in numbers if isinstance(v, int | float) and not isinstance(v, bool)):
+        raise ModelError(f"{path}: preprocessing.{key} = {value!r} is not {allowed}; "
+                         "retrain the model")
+    return value
 
 
 def load_model(path: str | Path) -> LivenessClassifier:
@@ -177,6 +219,9 @@ def load_model(path: str | Path) -> LivenessClassifier:
         return cls._load_payload(folder, manifest)
     except ModelError:
         raise
+    except LivetrackError as exc:  # preprocessing its own checks refuse
+        raise ModelError(f"{folder / MODEL_FILE}: does not describe a usable {manifest['kind']} "
+                         f"model ({exc}); retrain it") from None
     except Exception as exc:  # a corrupt payload file: name it, do not crash
         raise ModelError(f"{folder}: cannot load the {manifest['kind']} model ({exc}); "
                          "retrain it") from exc

@@ -47,7 +47,7 @@ import numpy as np
 
 from livetrack.errors import ConfigError, DatasetError, ModelError
 from livetrack.io.files import atomic_path
-from livetrack.liveness.model import FAKE, LABELS, REAL, LivenessClassifier
+from livetrack.liveness.model import FAKE, LABELS, REAL, LivenessClassifier, preprocessing_value
 
 #: Per-channel mean subtracted after scaling to [0, 1], in RGB order (ImageNet statistics).
 MEAN: tuple[float, float, float] = (0.485, 0.456, 0.406)
@@ -320,12 +320,10 @@ class CnnClassifier(LivenessClassifier):
         except OSError as exc:
             raise ModelError(f"{path}: cannot read the CNN network ({exc.strerror}); "
                              "retrain the CNN model") from exc
-        prep = manifest.get("preprocessing", {})
-        try:
-            size, mean, std = int(prep["size"]), prep["mean"], prep["std"]
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ModelError(f"{Path(folder) / 'model.json'}: CNN preprocessing lacks size/mean/"
-                             "std; retrain the CNN model") from exc
+        size = preprocessing_value(folder, manifest, "size", int, min(SIZES), max(SIZES))
+        _check_size(size)
+        mean = preprocessing_value(folder, manifest, "mean", tuple[float, float, float], 0, 1)
+        std = preprocessing_value(folder, manifest, "std", tuple[float, float, float], 1e-6, 1e3)
         return cls(data, size=size, mean=mean, std=std, meta=manifest.get("meta"),
                    source=str(path))
 

@@ -37,8 +37,8 @@ from typing import Any
 import numpy as np
 
 from livetrack.errors import DatasetError, ModelError
-from livetrack.liveness.lbp import feature_length, lbp_features
-from livetrack.liveness.model import FAKE, LABELS, REAL, LivenessClassifier
+from livetrack.liveness.lbp import MAX_POINTS, feature_length, lbp_features
+from livetrack.liveness.model import FAKE, LABELS, REAL, LivenessClassifier, preprocessing_value
 
 PAYLOAD_FILE = "svm.joblib"
 FEATURE_NAME = "lbp_u2_color"
@@ -129,13 +129,21 @@ class TextureClassifier(LivenessClassifier):
         if pre["feature"] != FEATURE_NAME:
             raise ModelError(f"{folder}: feature {pre['feature']!r} is not {FEATURE_NAME!r}; "
                              "retrain the texture model")
+        options = {
+            "size": preprocessing_value(folder, manifest, "size", int, 4, 1024),
+            "color_spaces": preprocessing_value(folder, manifest, "color_spaces", list[str]),
+            "radii": preprocessing_value(folder, manifest, "radii", list[int], 1, 64),
+            "points": preprocessing_value(folder, manifest, "points", int, 2, MAX_POINTS),
+            "grid": preprocessing_value(folder, manifest, "grid", tuple[int, int], 1, 64),
+        }
         path = folder / PAYLOAD_FILE
         if not path.is_file():
             raise ModelError(f"{path}: missing SVM payload; retrain the texture model")
         pipeline = joblib.load(path)  # runs pickle: only load model folders you trust
-        model = cls(pipeline, size=pre["size"], color_spaces=pre["color_spaces"],
-                    radii=pre["radii"], points=pre["points"], grid=pre["grid"],
-                    meta=manifest.get("meta"))
+        model = cls(pipeline, meta=manifest.get("meta"), **options)
+        # the features of one blank crop: a size too small for the radii and grid fails here,
+        # at load, rather than on the first face
+        model.features([np.zeros((options["size"], options["size"], 3), np.uint8)])
         classes = list(np.asarray(getattr(pipeline, "classes_", [])).tolist())
         if not hasattr(pipeline, "predict_proba") or classes != [FAKE, REAL]:
             raise ModelError(f"{path}: not a fitted {LABELS} classifier (classes {classes}); "

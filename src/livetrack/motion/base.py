@@ -8,10 +8,12 @@ camera.  ``apply(image)`` returns a uint8 mask with three values:
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import ClassVar
 
 import numpy as np
 
 from livetrack.errors import ModelError
+from livetrack.params import KERNEL_SIZE, SAMPLE_COUNT, SIGMA
 
 BACKGROUND: int = 0
 SHADOW: int = 127
@@ -51,6 +53,13 @@ class BackgroundModel(ABC):
 
     #: registry name, set by subclasses
     name: str = ""
+    #: ranges :meth:`livetrack.registry.Registry.check` enforces before a model is built
+    #: (:mod:`livetrack.params`): the parameters models share by name; subclasses extend it
+    param_ranges: ClassVar[dict[str, tuple[float | None, float | None]]] = {
+        **dict.fromkeys(("median_size", "post_median", "post_close", "close_size"), KERNEL_SIZE),
+        **dict.fromkeys(("min_sigma", "max_sigma", "init_sigma", "initial_sigma"), SIGMA),
+        "n_samples": SAMPLE_COUNT,
+    }
 
     def __init__(self) -> None:
         self._shape: tuple[int, ...] | None = None
@@ -59,6 +68,10 @@ class BackgroundModel(ABC):
         """Update the model with ``image`` and return its mask (0 / 127 / 255, uint8, H x W)."""
         image = as_uint8_image(image, self.name or type(self).__name__)
         if self._shape is None:
+            if min(image.shape[:2]) < 2:
+                raise ModelError(f"{self.name or type(self).__name__}: a {image.shape[1]}x"
+                                 f"{image.shape[0]} frame is too small; background models need "
+                                 "at least 2x2 pixels")
             self._shape = image.shape
         elif image.shape != self._shape:
             raise ModelError(

@@ -32,7 +32,7 @@ or the mean mask value over its pixels, scaled to ``[0, 1]``.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Literal
 
 import cv2
@@ -42,6 +42,7 @@ from scipy.sparse.csgraph import connected_components
 
 from livetrack.errors import ConfigError
 from livetrack.motion.base import SHADOW
+from livetrack.params import check_fields, field_hints, normalise
 from livetrack.types import Detections
 
 ScoreKind = Literal["fill", "mean"]
@@ -90,6 +91,9 @@ class BlobConfig:
     masks: bool = False
 
     def __post_init__(self) -> None:
+        check_fields(BlobConfig, {f.name: getattr(self, f.name) for f in fields(self)}, "blobs")
+        for name, hint in field_hints(BlobConfig).items():  # min_area = 50.0 -> 50
+            object.__setattr__(self, name, normalise(hint, getattr(self, name)))
         _check_params(self.min_area, self.open_size, self.close_size, self.score)
 
     def apply(self, mask: np.ndarray) -> Detections:

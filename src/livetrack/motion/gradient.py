@@ -194,6 +194,7 @@ class GradientModel(BackgroundModel):
     """
 
     name = "gradient"
+    param_ranges = {**BackgroundModel.param_ranges, "smooth": (0.0, 50.0)}
 
     def __init__(
         self,
@@ -382,6 +383,7 @@ class ColorGradientFusion(BackgroundModel):
     """
 
     name = "gaussian_gradient"
+    param_ranges = {**BackgroundModel.param_ranges, "support_radius": (0, 15)}
 
     def __init__(
         self,

@@ -400,7 +400,8 @@ class Kestrel(BackgroundModel):
     def _apply(self, image: np.ndarray) -> np.ndarray:
         H, W = image.shape[:2]
         if self.scale != 1.0:
-            size = (max(1, round(W * self.scale)), max(1, round(H * self.scale)))
+            # at least 2 x 2 working pixels (any scale): OpenCV treats a 1 x 1 plane as a vector
+            size = (max(2, round(W * self.scale)), max(2, round(H * self.scale)))
             small = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
         else:
             small = image

@@ -93,6 +93,7 @@ class MixtureOfGaussians(BackgroundModel):
     """
 
     name = "mog"
+    param_ranges = {**BackgroundModel.param_ranges, "n_components": (1, 16)}
 
     def __init__(
         self,

@@ -106,6 +106,7 @@ class OpenCVMOG2(_OpenCVSubtractor):
     """
 
     name = "mog2"
+    param_ranges = {**BackgroundModel.param_ranges, "n_mixtures": (1, 255)}
 
     def __init__(
         self,
@@ -296,6 +297,7 @@ class OpenCVGSOC(_OpenCVSubtractor):
     """
 
     name = "gsoc"
+    param_ranges = {**BackgroundModel.param_ranges, "blinking_supression_decay": (1e-6, 1.0)}
 
     def __init__(
         self,

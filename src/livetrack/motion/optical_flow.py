@@ -63,6 +63,8 @@ class FarnebackFlow(BackgroundModel):
     """
 
     name = "flow"
+    param_ranges = {**BackgroundModel.param_ranges, "winsize": (1, 99), "levels": (0, 10),
+                    "iterations": (1, 100), "poly_n": (3, 15)}
 
     def __init__(
         self,

@@ -60,6 +60,11 @@ def build_model(
     **params
         Parameters of the model itself.
     """
+    from livetrack.params import check_value
+
+    for key, value in (("shadows", shadows), ("illumination", illumination),
+                       ("scene_cut", scene_cut)):
+        check_value(f"background model {name!r}", key, value, bool)
     model = MODELS.build(name, **params)
     if illumination:
         from livetrack.motion.illumination import IlluminationCompensation

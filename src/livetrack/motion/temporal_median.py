@@ -61,6 +61,7 @@ class ApproximateMedian(BackgroundModel):
     """
 
     name = "median"
+    param_ranges = {**BackgroundModel.param_ranges, "k": (0.01, 100.0)}
 
     def __init__(
         self,

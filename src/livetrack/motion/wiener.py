@@ -36,6 +36,7 @@ import numpy as np
 
 from livetrack.errors import ConfigError
 from livetrack.motion.base import BACKGROUND, FOREGROUND, BackgroundModel, to_uint8_image
+from livetrack.params import SAMPLE_COUNT
 
 
 def autocorrelation(history: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -131,6 +132,8 @@ class WienerPredictor(BackgroundModel):
     """
 
     name = "wiener"
+    param_ranges = {**BackgroundModel.param_ranges, "window": (2, SAMPLE_COUNT[1]),
+                    "order": (1, 64)}
 
     def __init__(
         self,

@@ -39,6 +39,8 @@ from livetrack.types import FrameResult
 VIDEO_RESERVE_BYTES = 2 * 1024 * 1024
 #: Frames between two free-space checks.
 SPACE_CHECK_EVERY = 10
+#: Smallest frame side the messages ask for (mp4v refuses a side of 1; the pipeline takes 16).
+MIN_VIDEO_SIDE = 16
 
 
 class VideoFile(Closeable):
@@ -86,6 +88,10 @@ class VideoFile(Closeable):
             self._size = size
             if not self._writer.isOpened():
                 self._discard()
+                if min(size) < MIN_VIDEO_SIDE:
+                    raise OutputError(f"{self.path}: the video encoder cannot write {size[0]}x"
+                                      f"{size[1]} frames; use frames of at least "
+                                      f"{MIN_VIDEO_SIDE}x{MIN_VIDEO_SIDE} or turn the video off")
                 raise OutputError(f"{self.path}: cannot open a video writer for {size[0]}x"
                                   f"{size[1]} frames here; check the folder is writable")
         elif size != self._size:
@@ -128,7 +134,8 @@ class VideoFile(Closeable):
             tmp.unlink(missing_ok=True)
             w, h = self._size or (0, 0)
             raise OutputError(f"{self.path}: the video encoder wrote nothing for {w}x{h} frames; "
-                              "use frames of at least 16x16 pixels or turn the video off")
+                              f"use frames of at least {MIN_VIDEO_SIDE}x{MIN_VIDEO_SIDE} pixels "
+                              "or turn the video off")
         if not _opens(tmp):
             tmp.unlink(missing_ok=True)
             raise OutputError(f"{self.path}: the video could not be finished (is the disk "

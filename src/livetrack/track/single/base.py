@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -74,6 +75,11 @@ class SingleTracker(ABC):
 
     #: registry name, set by subclasses
     name: str = ""
+    #: ranges :meth:`livetrack.registry.Registry.check` enforces before a tracker is built
+    #: (:mod:`livetrack.params`): the parameters whose sizes reach memory, loops or divisions
+    param_ranges: ClassVar[dict[str, tuple[float | None, float | None]]] = {
+        "max_iter": (1, 1000), "bins": (2, 256), "seed": (0, None),
+    }
 
     def __init__(self) -> None:
         self._initialised = False

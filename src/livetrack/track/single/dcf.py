@@ -338,6 +338,11 @@ class DCFTracker(SingleTracker):
     """
 
     name = "dcf"
+    param_ranges = {**SingleTracker.param_ranges, "kernel_sigma": (1e-3, 100.0), "output_sigma_factor": (1e-3, 10.0),
+                    "scale_sigma_factor": (1e-3, 10.0), "n_scales": (1, 65),
+                    "scale_model_area": (16, 10**6), "template_size": (8, 1024),
+                    "min_template_size": (8, 1024), "cell_size": (1, 16),
+                    "hist_bins": (2, 256)}
 
     def __init__(
         self,

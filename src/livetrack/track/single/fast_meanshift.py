@@ -208,6 +208,9 @@ class FastMeanShiftTracker(SingleTracker):
     """
 
     name = "fast_meanshift"
+    param_ranges = {**SingleTracker.param_ranges, "motion_scale": (1e-3, 1e4), "window_scale": (0.1, 10.0),
+                    "search_factor": (1.0, 10.0), "n_samples": (1, 64),
+                    "link_fraction": (0.01, 1.0), "distance_sigma": (1e-3, 100.0)}
 
     def __init__(
         self,

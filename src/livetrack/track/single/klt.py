@@ -94,6 +94,8 @@ class MedianFlowTracker(SingleTracker):
     """
 
     name = "klt"
+    param_ranges = {**SingleTracker.param_ranges, "grid": (2, 50), "win_size": (3, 99), "max_level": (0, 10),
+                    "ncc_size": (3, 99)}
 
     def __init__(
         self,

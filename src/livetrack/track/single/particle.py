@@ -123,6 +123,9 @@ class ParticleFilterTracker(SingleTracker):
     """
 
     name = "particle"
+    param_ranges = {**SingleTracker.param_ranges, "n_particles": (1, 10000), "scale_std": (0.0, 1.0),
+                    **dict.fromkeys(("hue_bins", "sat_bins", "val_bins"), (1, 256)),
+                    "samples": (1, 64), "ring": (0.0, 10.0)}
 
     def __init__(
         self,

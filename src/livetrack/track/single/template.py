@@ -145,6 +145,8 @@ class TemplateTracker(SingleTracker):
     """
 
     name = "ncc"
+    param_ranges = {**SingleTracker.param_ranges, "search_factor": (1.0, 10.0), "recovery_factor": (1.0, 10.0),
+                    "max_template_side": (4, 512)}
 
     def __init__(
         self,

@@ -190,6 +190,8 @@ def test_tiny_frames_are_one_line_in_a_real_process(bad, tmp_path):
     ("bench motion --frames 0", ["bench", "motion", "--frames", "0"], ["--frames", "0", ">= 1"]),
     ("MOT coordinate 1e39", ["track-detections", "{det}", "--out", "{out}/tracks.txt"],
      ["{det}:2", "1e39"]),
+    ("track --init 1e39", ["track", "synth:n_frames=3", "--init", "1e39,0,5,5", "--quiet",
+                           "--out", "{out}"], ["--init", "1e39", "1e7"]),
 ])
 def test_what_raised_a_traceback_is_one_line(bad, tmp_path, capsys, case, argv, words):
     fill = {**{k: str(v) for k, v in bad.items()}, "out": str(tmp_path / "out")}
@@ -258,6 +260,12 @@ def test_a_param_of_the_wrong_kind_is_named_in_a_real_process(tmp_path):
      ["median_size", "2.5", "whole number"]),
     ("blobs in a deployment file", ["run", "--config", "{blobs_toml}", "--no-db", "--out",
                                     "{out}"], ["min_area", "'abc'", "an integer"]),
+    ("a kernel of 1e9 pixels", ["run", "synth:n_frames=2", "--detector", "framediff", "--no-db",
+                                "--param", "blobs.open_size=1e9", "--out", "{out}"],
+     ["open_size", "1000000000", "[0, 99]"]),
+    ("a model's sample count", ["detect", "synth:n_frames=2", "--method", "kde", "--param",
+                                "n_samples=1000000", "--out", "{out}"],
+     ["n_samples=1000000", "[1, 500]"]),
     ("CDnet mask of the wrong size", ["eval", "cdnet", "{cdnet}", "--method", "framediff",
                                       "--quiet"], ["gt000003.png", "frame 3", "20x20", "40x32"]),
     ("OTB box outside the image", ["eval", "sot", "{otb}", "--tracker", "ncc", "--quiet"],

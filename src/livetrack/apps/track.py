@@ -73,6 +73,8 @@ def parse_init_box(text: str) -> np.ndarray:
         ) from None
     if not np.all(np.isfinite([x, y, w, h])):
         raise ConfigError(f"--init {text!r}: x, y, w, h must be finite numbers")
+    if max(abs(x), abs(y), abs(w), abs(h)) > 1e7:  # float32 holds pixels exactly below that
+        raise ConfigError(f"--init {text!r}: x, y, w, h must be pixels within +-1e7")
     return np.array([x, y, x + w, y + h], dtype=np.float32)
 
 

@@ -33,7 +33,7 @@ or the mean mask value over its pixels, scaled to ``[0, 1]``.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
-from typing import Literal
+from typing import ClassVar, Literal
 
 import cv2
 import numpy as np
@@ -42,7 +42,7 @@ from scipy.sparse.csgraph import connected_components
 
 from livetrack.errors import ConfigError
 from livetrack.motion.base import SHADOW
-from livetrack.params import check_fields, field_hints, normalise
+from livetrack.params import KERNEL_SIZE, check_fields, field_hints, normalise
 from livetrack.types import Detections
 
 ScoreKind = Literal["fill", "mean"]
@@ -89,6 +89,9 @@ class BlobConfig:
     include_shadow: bool = False
     score: ScoreKind = "fill"
     masks: bool = False
+    #: ranges checked with the kinds (:mod:`livetrack.params`): kernel sides stay small
+    param_ranges: ClassVar[dict[str, tuple[float | None, float | None]]] = {
+        "open_size": KERNEL_SIZE, "close_size": KERNEL_SIZE}
 
     def __post_init__(self) -> None:
         check_fields(BlobConfig, {f.name: getattr(self, f.name) for f in fields(self)}, "blobs")

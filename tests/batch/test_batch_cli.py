@@ -38,9 +38,9 @@ def test_table_and_exit_code_1_when_a_file_fails(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("args, words", [
     (["missing.mp4"], "missing.mp4: no such file"),
-    ([CLIP, "--workers", "0"], "--workers 0: must be >= 1"),
+    ([CLIP, "--workers", "0"], "--workers: 0 is not an integer >= 1"),
     ([CLIP, "--detector", "nope"], "nope"),
-    ([CLIP, "--segment-frames", "-5"], "--segment-frames -5"),
+    ([CLIP, "--segment-frames", "-5"], "--segment-frames: -5 is not an integer >= 0"),
     ([CLIP, "--camera", "x"], "--camera needs --config"),
 ])
 def test_bad_options_are_one_line_exit_2(tmp_path: Path, args: list[str], words: str) -> None:

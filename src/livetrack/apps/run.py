@@ -523,7 +523,7 @@ def _track_detection_stream(det_path: Path, out_path: Path, trk: Any, name: str,
     elapsed = 0.0
 
     with atomic_path(out_path, "tracks file") as tmp:
-        writer = LineWriter(tmp, "tracks file")
+        writer = LineWriter(tmp, "tracks file", shown_as=out_path)
 
         def step(f: int, d: Detections) -> bool:
             """One tracker update; whether the tracker still holds a track."""

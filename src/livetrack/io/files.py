@@ -166,6 +166,9 @@ class LineWriter(Closeable):
         What the file is, for error messages ("tracks file", "event log").
     header : str, optional
         A first line (without newline), e.g. a CSV header.
+    shown_as : str or Path, optional
+        The name errors give the file, when ``path`` is a temporary one that
+        will be moved into place (default ``path``).
 
     Raises
     ------
@@ -182,9 +185,12 @@ class LineWriter(Closeable):
     (['a,b', '1,2', '3,4'], 3)
     """
 
-    def __init__(self, path: str | Path, what: str = "file", header: str | None = None) -> None:
+    def __init__(self, path: str | Path, what: str = "file", header: str | None = None, *,
+                 shown_as: str | Path | None = None) -> None:
         self.path = Path(path)
         self.what = what
+        #: the name errors give the file (the final name when ``path`` is a temporary one)
+        self.shown_as = Path(shown_as) if shown_as is not None else self.path
         self.lines = 0
         self.size = 0
         try:
@@ -193,7 +199,7 @@ class LineWriter(Closeable):
                 raise IsADirectoryError(21, "it is a folder", str(self.path))
             self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         except OSError as exc:
-            raise output_error(self.path, what, exc) from None
+            raise output_error(self.shown_as, what, exc) from None
         if header is not None:
             self.write_lines([header])
 
@@ -205,7 +211,7 @@ class LineWriter(Closeable):
     def write_lines(self, lines: Iterable[str]) -> None:
         """Append ``lines`` (without newlines) in one write; nothing half-written stays."""
         if self._fd is None:
-            raise OutputError(f"{self.path}: the {self.what} is closed; open a new writer")
+            raise OutputError(f"{self.shown_as}: the {self.what} is closed; open a new writer")
         block = [line + "\n" for line in lines]
         if not block:
             return
@@ -220,7 +226,7 @@ class LineWriter(Closeable):
             except OSError:
                 pass
             self._close_fd()
-            raise output_error(self.path, self.what, exc) from None
+            raise output_error(self.shown_as, self.what, exc) from None
         self.size += len(data)
         self.lines += len(block)
 
@@ -234,7 +240,7 @@ class LineWriter(Closeable):
         try:
             self._close_fd()
         except OSError as exc:
-            raise output_error(self.path, self.what, exc) from None
+            raise output_error(self.shown_as, self.what, exc) from None
 
 
 # --------------------------------------------------------------------------- reading text inputs

@@ -180,14 +180,16 @@ def test_run_reconnects_when_the_rtsp_server_restarts(rtsp: RtspServer, tcp: Non
         after = _last(tracks)
         _wait_for(lambda: len({f for f in _frames(tracks) if f > after}) >= 10, proc,
                   "10 frames with tracks after the reconnection")
-        proc.send_signal(signal.SIGINT)
+        # SIGTERM, as a service manager stops it: SIGINT is ignored by a job started in the
+        # background (and by its children), as CI may start the tests
+        proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=PATIENCE)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     log = err.text()
-    assert proc.returncode == 130, log
+    assert proc.returncode == 128 + signal.SIGTERM, log
     dropped, back = err.matching("stream dropped after"), err.matching("reconnected after")
     assert len(dropped) == 1 and len(back) == 1, log
     assert dropped[0].startswith(f"livetrack: warning: {rtsp.url}: stream dropped after "), log

@@ -87,7 +87,10 @@ def test_a_port_in_use_is_one_clear_line_and_exit_2(tmp_path, capsys):
     (["serve", "--detect-size", "tiny"], "tiny"),
 ])
 def test_bad_options_are_one_line_and_exit_2(tmp_path, capsys, argv, words):
-    code = main([*argv, "--out", str(tmp_path)])
+    try:
+        code = main([*argv, "--out", str(tmp_path)])
+    except SystemExit as exc:  # refused by argparse (a value out of range): its one line
+        code = exc.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and words in err[0]
 

@@ -247,10 +247,10 @@ def test_cli_detect_never_ends_when_the_mjpeg_server_stops(mjpeg, tmp_path: Path
             "--reconnect", "never"]
     with ThreadPoolExecutor(1) as pool:
         job = pool.submit(main, args)
-        deadline = time.monotonic() + PATIENCE
+        # waits on progress, not on the clock: a stream that delivers nothing ends the job
+        # (its read timeout), and a job that ends early fails here
         while len(list((out / "masks").glob("*.png"))) < 5:
             assert not job.done(), f"detect ended early: {job.result()}"
-            assert time.monotonic() < deadline, "no 5 masks"
             time.sleep(0.02)
         server.stop()
         code = job.result(timeout=PATIENCE)

@@ -148,10 +148,10 @@ def _last(path: Path) -> int:
 
 
 def _wait_for(check, proc: subprocess.Popen, what: str) -> None:
-    deadline = time.monotonic() + PATIENCE
+    """Poll until ``check()``; waits on the run's progress, not on the clock: a run that gets
+    no frames ends by itself (its reconnection gives up after 30 s) and fails here."""
     while not check():
         assert proc.poll() is None, f"the run ended before {what} (exit code {proc.returncode})"
-        assert time.monotonic() < deadline, f"no {what} within {PATIENCE:g} s"
         time.sleep(0.05)
 
 

@@ -24,6 +24,23 @@ def shared_data() -> Path:
     return root
 
 
+def _frames_in(video: Path) -> int:
+    cap = cv2.VideoCapture(str(video))
+    assert cap.isOpened(), f"{video} does not open"
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    cap.release()
+    return n
+
+
+@pytest.fixture(scope="session")
+def frames_in():
+    """``frames_in(video)``: how many frames OpenCV decodes from the file (fails if it does
+    not open), to check that a video a job finished plays whole."""
+    return _frames_in
+
+
 @pytest.fixture(scope="session")
 def highway_dir(shared_data: Path) -> Path:
     """CDnet 2014 baseline/highway sequence."""

@@ -70,23 +70,15 @@ def _whole_lines(path: Path) -> list[str]:
     return data.decode("utf-8").splitlines()
 
 
-def _frames_in(video: Path) -> int:
-    cap = cv2.VideoCapture(str(video))
-    assert cap.isOpened(), f"{video} does not open"
-    n = 0
-    while cap.read()[0]:
-        n += 1
-    cap.release()
-    return n
 
-
-def test_run_finishes_the_video_before_the_disk_is_full(small_disk, tmp_path: Path) -> None:
+def test_run_finishes_the_video_before_the_disk_is_full(small_disk, frames_in,
+                                                        tmp_path: Path) -> None:
     disk = small_disk("2400k")  # 2 MB kept free by the video writer: it stops after ~200 frames
     out = disk / "out"
     done = _livetrack("run", LONG, "--out", str(out), "--no-db", "--quiet", cwd=tmp_path)
     line = _one_line_naming(done, out / "annotated.mp4")
     frames = int(line.split("finished after ")[1].split()[0])
-    assert frames > 0 and _frames_in(out / "annotated.mp4") == frames
+    assert frames > 0 and frames_in(out / "annotated.mp4") == frames
     rows = _whole_lines(out / "tracks.txt")
     assert rows and all(len(r.split(",")) == 10 for r in rows)
     for row in _whole_lines(out / "events.jsonl"):

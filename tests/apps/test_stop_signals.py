@@ -18,8 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-import cv2
-
 LONG = "synth:n_frames=100000,n_objects=5,seed=3"
 
 
@@ -40,17 +38,8 @@ def _lines(path: Path) -> int:
     return len(path.read_text().splitlines()) if path.exists() else 0
 
 
-def _frames_in(video: Path) -> int:
-    cap = cv2.VideoCapture(str(video))
-    assert cap.isOpened(), f"{video} does not open"
-    n = 0
-    while cap.read()[0]:
-        n += 1
-    cap.release()
-    return n
 
-
-def test_run_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
+def test_run_stops_cleanly_on_sigterm(tmp_path: Path, frames_in) -> None:
     sig = signal.SIGTERM
     out = tmp_path / "out"
     proc = _start("run", LONG, "--out", str(out), cwd=tmp_path)
@@ -63,12 +52,12 @@ def test_run_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["frames"] > 0
     # the frame in flight when the signal came may have reached some outputs, not all
-    assert abs(_frames_in(out / "annotated.mp4") - summary["frames"]) <= 1
+    assert abs(frames_in(out / "annotated.mp4") - summary["frames"]) <= 1
     rows = (out / "tracks.txt").read_text().splitlines()
     assert rows and all(len(r.split(",")) == 10 for r in rows)
 
 
-def test_detect_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
+def test_detect_stops_cleanly_on_sigterm(tmp_path: Path, frames_in) -> None:
     out = tmp_path / "out"
     proc = _start("detect", LONG, "--out", str(out), cwd=tmp_path)
     _wait_for(lambda: len(list((out / "masks").glob("*.png"))) >= 20, proc, "20 masks")
@@ -77,7 +66,7 @@ def test_detect_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
     assert proc.returncode == 143
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True
-    assert abs(_frames_in(out / "annotated.mp4") - summary["frames"]) <= 1
+    assert abs(frames_in(out / "annotated.mp4") - summary["frames"]) <= 1
 
 
 def test_sigkill_leaves_whole_lines_and_committed_events(tmp_path: Path) -> None:

@@ -474,15 +474,14 @@ def track_detections(
     trk_params = dict(params or {})
     if size is not None and "frame_size" in tracker_parameter_names(name):
         trk_params.setdefault("frame_size", tuple(size))
-    trackers.build(name, **trk_params)  # a bad tracker or parameter fails before any reading
+    trk = trackers.build(name, **trk_params)  # a bad tracker or parameter fails before reading
     if frames is not None and frames < 0:
         raise ConfigError(f"--frames {frames}: must be >= 0")
     ensure_dir(out_path.parent, "output folder of the tracks file")
     n = frames if frames is not None else seq_length
     try:
-        return _track_detection_stream(det_path, out_path, trackers.build(name, **trk_params),
-                                       name, n, offline, streaming=True)
-    except UnsortedFramesError:  # a file out of frame order is read whole instead
+        return _track_detection_stream(det_path, out_path, trk, name, n, offline, streaming=True)
+    except UnsortedFramesError:  # a file out of frame order is read whole, by a fresh tracker
         return _track_detection_stream(det_path, out_path, trackers.build(name, **trk_params),
                                        name, n, offline, streaming=False)
 

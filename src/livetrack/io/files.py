@@ -33,7 +33,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import IO, Any
 
 from livetrack.errors import DatasetError, LivetrackError, OutputError
 
@@ -280,12 +280,8 @@ def read_text(path: str | Path, what: str = "file",
     p = Path(path)
     try:
         data = p.read_bytes()
-    except FileNotFoundError:
-        raise error(f"{p}: missing: cannot read the {what} (no such file); {hint}") from None
-    except IsADirectoryError:
-        raise error(f"{p}: is a folder, not a {what}; pass the file itself") from None
     except OSError as exc:
-        raise error(f"{p}: cannot read the {what} ({exc.strerror or exc}); {hint}") from None
+        raise _read_error(p, exc, what, error, hint) from None
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -295,6 +291,32 @@ def read_text(path: str | Path, what: str = "file",
         raise error(f"{p}: holds NUL bytes, so it is a binary file, not a {what}; pass the "
                     "text file")
     return text.removeprefix("\ufeff")
+
+
+def _read_error(p: Path, exc: OSError, what: str, error: type[LivetrackError],
+                hint: str) -> LivetrackError:
+    """The one-line error for an input that cannot be opened or read."""
+    if isinstance(exc, FileNotFoundError):
+        return error(f"{p}: missing: cannot read the {what} (no such file); {hint}")
+    if isinstance(exc, IsADirectoryError):
+        return error(f"{p}: is a folder, not a {what}; pass the file itself")
+    return error(f"{p}: cannot read the {what} ({exc.strerror or exc}); {hint}")
+
+
+def open_text(path: str | Path, what: str = "file",
+              error: type[LivetrackError] = DatasetError, hint: str = "check the path") -> IO[str]:
+    """Open the input file ``path`` as UTF-8 text for reading a part at a time.
+
+    The errors of opening are :func:`read_text`'s; a ``UnicodeDecodeError`` of a
+    later read is the caller's to turn into its own line (it knows where it was).
+    """
+    p = Path(path)
+    try:
+        if p.is_dir():
+            raise IsADirectoryError(21, "is a folder", str(p))
+        return open(p, encoding="utf-8")
+    except OSError as exc:
+        raise _read_error(p, exc, what, error, hint) from None
 
 
 def read_json(path: str | Path, what: str = "JSON file",
@@ -325,6 +347,7 @@ __all__ = [
     "atomic_write_image",
     "atomic_write_json",
     "atomic_write_text",
+    "open_text",
     "ensure_dir",
     "output_error",
     "read_json",

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from livetrack.errors import DatasetError
-from livetrack.io.files import Closeable, LineWriter, atomic_path
+from livetrack.io.files import Closeable, LineWriter, atomic_path, open_text
 from livetrack.types import Detections, Track, Tracks
 
 #: Image size and length of the MOT15 training sequences whose detections are in the shared
@@ -154,20 +154,6 @@ MAX_COORDINATE = 1e7
 MAX_NUMBER = 1e9
 
 
-def _open_text(p: Path, kind: str):  # noqa: ANN202 - a text file object
-    try:
-        if p.is_dir():
-            raise IsADirectoryError(21, "it is a folder")
-        return open(p, encoding="utf-8", newline=None)
-    except FileNotFoundError:
-        raise DatasetError(f"{p}: no such MOTChallenge {kind} file; check the path") from None
-    except OSError as exc:
-        raise DatasetError(
-            f"{p}: cannot read the {kind} file ({exc.strerror or exc}); "
-            "pass a MOTChallenge text file"
-        ) from None
-
-
 def _parse_lines_slowly(p: Path, kind: str, lines: list[str], first: int) -> np.ndarray:
     """Per-line parse of a block the fast parser refused: the error names the line."""
     fix = _FIX[kind]
@@ -225,7 +211,7 @@ def _parse_block(p: Path, kind: str, lines: list[str], first: int) -> np.ndarray
 def _iter_blocks(path: str | Path, kind: str) -> Iterator[np.ndarray]:
     """Validated rows of a MOTChallenge file, a block of about :data:`BLOCK_BYTES` at a time."""
     p = Path(path)
-    with _open_text(p, kind) as f:
+    with open_text(p, f"MOTChallenge {kind} file", hint="pass a MOTChallenge text file") as f:
         first = 1
         while True:
             try:
@@ -330,11 +316,13 @@ def read_mot_detections(
     rows = _parse(path, "detections")
     if min_score is not None:
         rows = rows[rows[:, 6] >= min_score]
-    out: dict[int, Detections] = {}
-    for frame, chunk in _group_by_frame(rows):
-        n = len(chunk)
-        out[frame] = Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32), np.zeros(n, np.int32))
-    return out
+    return {frame: _detections(chunk) for frame, chunk in _group_by_frame(rows)}
+
+
+def _detections(chunk: np.ndarray) -> Detections:
+    """The detections of one frame's rows (score from the seventh column, class 0)."""
+    return Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32),
+                      np.zeros(len(chunk), np.int32))
 
 
 class UnsortedFramesError(DatasetError):
@@ -368,11 +356,6 @@ def iter_mot_detections(
     pending: np.ndarray | None = None
     emitted = 0  # the last frame yielded
 
-    def emit(chunk: np.ndarray) -> tuple[int, Detections]:
-        n = len(chunk)
-        return int(chunk[0, 0]), Detections(_xyxy(chunk), chunk[:, 6].astype(np.float32),
-                                            np.zeros(n, np.int32))
-
     for rows in _iter_blocks(path, "detections"):
         if min_score is not None:
             rows = rows[rows[:, 6] >= min_score]
@@ -388,11 +371,11 @@ def iter_mot_detections(
         chunks = np.split(rows, cuts)
         pending = chunks.pop()  # the last frame may go on in the next block
         for chunk in chunks:
-            yield emit(chunk)
+            yield int(chunk[0, 0]), _detections(chunk)
         if chunks:
             emitted = int(chunks[-1][0, 0])
     if pending is not None:
-        yield emit(pending)
+        yield int(pending[0, 0]), _detections(pending)
 
 
 def _read_boxes(
